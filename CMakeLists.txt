@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(pickvision VERSION 0.1.0 LANGUAGES CXX C)
+
+# The code base is C++20; the compiler runs in C++23 mode only for std::expected (GCC 12's
+# libstdc++ provides it there), which carries errors as values on the real-time path.
+set(CMAKE_CXX_STANDARD 23)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PV_BUILD_TESTS "Build the unit and integration tests" ON)
+option(PV_BUILD_BENCH "Build the benchmarks under bench/" ON)
+option(PV_BUILD_TOOLS "Build the pickvision CLI and the simulators" ON)
+option(PV_BUILD_FUZZ "Build the fuzz targets (needs clang with -fsanitize=fuzzer)" OFF)
+option(PV_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(PvHelpers)
+include(PvDependencies)
+
+add_compile_options(-Wall -Wextra -Wpedantic -Wno-missing-field-initializers
+  -Wno-restrict)  # GCC 12 false positives in libstdc++ string code (GCC bug 105329)
+if(PV_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+add_subdirectory(common)
+add_subdirectory(config)
+add_subdirectory(pipeline)
+add_subdirectory(drivers)
+add_subdirectory(daemon)
+add_subdirectory(systemd)
+if(PV_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(PV_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PV_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# Benchmarks: match2d.

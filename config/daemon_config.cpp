@@ -1,0 +1,22 @@
+#include "config/daemon_config.h"
+
+#include "config/yaml_reader.h"
+
+namespace pv {
+
+DaemonConfig parseDaemonConfig(const MapReader& m) {
+  DaemonConfig d;
+  d.tcpPort = m.integer("tcp_port", d.tcpPort, 0, 65535);
+  d.modbusPort = m.integer("modbus_port", d.modbusPort, 0, 65535);
+  d.httpPort = m.integer("http_port", d.httpPort, 0, 65535);
+  d.allowClients = m.strings("allow_clients");
+  d.idleTimeoutS = m.integer("idle_timeout_s", d.idleTimeoutS, 1, 86400);
+  d.floatWordOrder = m.choice("float_word_order", {"ABCD", "CDAB", "BADC", "DCBA"}, d.floatWordOrder);
+  if (auto p = m.optionalPath("snapshot_dir")) d.snapshotDir = *p;
+  d.snapshotMaxCount = m.integer("snapshot_max_count", d.snapshotMaxCount, 1, 1000000);
+  d.snapshotMaxMb = m.integer("snapshot_max_mb", d.snapshotMaxMb, 1, 10000000);
+  m.finish();
+  return d;
+}
+
+}  // namespace pv

@@ -1,0 +1,26 @@
+#pragma once
+// `daemon:` of the cell config: servers, limits and snapshots of pickvisiond.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace pv {
+
+class MapReader;
+
+struct DaemonConfig {
+  int tcpPort = 5020;
+  int modbusPort = 1502;
+  int httpPort = 8080;
+  std::vector<std::string> allowClients;  // empty = every address; else IPs or CIDR blocks
+  int idleTimeoutS = 300;
+  std::string floatWordOrder = "ABCD";    // PLC map float32 word order: ABCD | CDAB
+  std::filesystem::path snapshotDir;      // empty = <state dir>/snapshots
+  int snapshotMaxCount = 200;
+  int snapshotMaxMb = 2048;
+};
+
+DaemonConfig parseDaemonConfig(const MapReader& m);
+
+}  // namespace pv

@@ -1,0 +1,28 @@
+#include "config/recognition_params.h"
+
+#include "config/yaml_reader.h"
+
+namespace pv {
+
+ExtractParams parseExtractParams(const MapReader& m) {
+  ExtractParams p;
+  p.layerToleranceMm = m.number("layer_tolerance_mm", p.layerToleranceMm, 1.0, 1000.0);
+  p.angleStepDeg = m.number("angle_step_deg", p.angleStepDeg, 0.1, 45.0);
+  p.minScore = m.number("min_score", p.minScore, 0.0, 1.0);
+  p.maxCandidates = m.integer("max_candidates", p.maxCandidates, 1, 10000);
+  m.finish();
+  return p;
+}
+
+PositionParams parsePositionParams(const MapReader& m) {
+  PositionParams p;
+  p.searchMm = m.number("search_mm", p.searchMm, 0.0, 1000.0);
+  p.searchDeg = m.number("search_deg", p.searchDeg, 0.0, 180.0);
+  p.minScore = m.number("min_score", p.minScore, 0.0, 1.0);
+  p.dilation = m.integer("dilation", p.dilation, 0, 10);
+  p.minContrast = m.number("min_contrast", p.minContrast, 0.0, 65535.0);
+  m.finish();
+  return p;
+}
+
+}  // namespace pv

@@ -1,0 +1,27 @@
+#pragma once
+// `extract:` and `position:` of the cell config: top-layer extraction (M1) and precise
+// positioning (M2).
+
+namespace pv {
+
+class MapReader;
+
+struct ExtractParams {
+  double layerToleranceMm = 40;  // points within this of the top layer belong to it
+  double angleStepDeg = 2;       // rotation step of the silhouette templates
+  double minScore = 0.75;        // silhouette match score in [0, 1] to keep a candidate
+  int maxCandidates = 64;
+};
+
+struct PositionParams {
+  double searchMm = 40;        // translation window around each candidate, +- mm
+  double searchDeg = 6;        // rotation window around each candidate, +- degrees
+  double minScore = 0.6;       // fraction of contour points that must match: true/false
+  int dilation = 1;            // edge dilation radius in pixels
+  double minContrast = 10;     // gray-level gradient magnitude below which no edge is kept
+};
+
+ExtractParams parseExtractParams(const MapReader& m);
+PositionParams parsePositionParams(const MapReader& m);
+
+}  // namespace pv

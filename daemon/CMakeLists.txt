@@ -1,0 +1,1 @@
+# pickvisiond: lifecycle, robot TCP server, PLC Modbus server, HTTP status, codecs.

@@ -1,0 +1,1 @@
+# 3-D identification from edge-segment patches (third mode): not built yet.

@@ -1,0 +1,1 @@
+# Unit file, sysusers and tmpfiles snippets for pickvisiond.

@@ -1,0 +1,1 @@
+# pickvision-gvsim: GigE Vision camera simulator on Aravis's ArvGvFakeCamera.

@@ -1,0 +1,16 @@
+#include <cstdio>
+
+#include "tools/pickvision/commands.h"
+
+namespace pv::cli {
+
+void registerSimulate(CLI::App& app, int& rc) {
+  auto* cmd = app.add_subcommand("simulate", "(not built yet)");
+  cmd->allow_extras();
+  cmd->callback([&rc] {
+    std::fprintf(stderr, "pickvision simulate: not built yet\n");
+    rc = 1;
+  });
+}
+
+}  // namespace pv::cli

@@ -1,0 +1,1 @@
+# The cell simulator (scene bundles, stereo.yaml, cell.yaml) used by 'pickvision simulate'.
