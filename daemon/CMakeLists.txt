@@ -1,1 +1,2 @@
-# pickvisiond: lifecycle, robot TCP server, PLC Modbus server, HTTP status, codecs.
+# pickvisiond: lifecycle, the CellService on the live pipeline; servers in servers/.
+add_subdirectory(servers)

@@ -1,9 +1,12 @@
-# Kernels and stages of the recognition. Each area is its own library so that tests and
-# benchmarks link only what they exercise.
+# Kernels and stages of the recognition; one library per area (each area's CMakeLists.txt).
 pv_add_library(pv_scene SOURCES scene_bundle.cpp DEPS pv_common nlohmann_json::nlohmann_json)
-pv_add_library(pv_stereo SOURCES stereo/range.cpp DEPS pv_config ${OpenCV_LIBS})
-pv_add_library(pv_extract SOURCES extract/extract.cpp DEPS pv_stereo pv_config)
-pv_add_library(pv_position SOURCES position/position.cpp DEPS pv_extract pv_scene pv_config)
-pv_add_library(pv_detector SOURCES detector.cpp DEPS pv_stereo pv_extract pv_position pv_scene)
+add_subdirectory(contour)
+add_subdirectory(stereo)
+add_subdirectory(extract)
+add_subdirectory(position)
+add_subdirectory(runtime)
+add_subdirectory(calib)
 add_subdirectory(match2d)
 add_subdirectory(identify)
+# The depalletizing detector used by the CLI (detect/eval) and by the daemon's stages.
+pv_add_library(pv_detector SOURCES detector.cpp DEPS pv_stereo pv_extract pv_position pv_scene)

@@ -1,1 +1,1 @@
-# The cell simulator (scene bundles, stereo.yaml, cell.yaml) used by 'pickvision simulate'.
+pv_add_library(pv_sim SOURCES placeholder.cpp DEPS pv_config pv_scene ${OpenCV_LIBS})

@@ -1,0 +1,1 @@
+// Robot TCP, PLC Modbus and HTTP servers.

@@ -1,0 +1,1 @@
+pv_add_library(pv_io SOURCES placeholder.cpp DEPS pv_common pv_config PkgConfig::MODBUS)

@@ -1,0 +1,1 @@
+// Projector I/O module client (Modbus TCP).

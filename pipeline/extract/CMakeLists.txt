@@ -1,0 +1,1 @@
+pv_add_library(pv_extract SOURCES extract.cpp DEPS pv_stereo pv_config)

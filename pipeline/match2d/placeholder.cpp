@@ -1,0 +1,1 @@
+// 2-D sorting mode: NCC and shape template matching, part classification.

@@ -1,0 +1,1 @@
+// Daemon runtime: frame pool, bounded SPSC queues, stage threads, result store.

@@ -1,0 +1,1 @@
+pv_add_library(pv_stereo SOURCES range.cpp DEPS pv_config ${OpenCV_LIBS})
