@@ -1,1 +1,3 @@
-pv_add_library(pv_sim SOURCES placeholder.cpp DEPS pv_config pv_scene ${OpenCV_LIBS})
+pv_add_library(pv_sim
+  SOURCES camera_model.cpp raycast.cpp materials.cpp scene_gen.cpp render.cpp simulator.cpp
+  DEPS pv_config pv_scene pv_common ${OpenCV_LIBS})
