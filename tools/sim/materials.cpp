@@ -90,8 +90,8 @@ void paintBrand(cv::Mat& tex, const PrintStyle& s, double yLo, double yHi, Rng& 
 
 TextureBank TextureBank::create(std::uint64_t seed) {
   TextureBank b;
-  const cv::Mat blotch = smoothNoise({1024, 1024}, hash64(seed, 1), 14, 14);
-  const cv::Mat fibre = smoothNoise({1024, 1024}, hash64(seed, 2), 0.8, 0.8);
+  const cv::Mat blotch = smoothNoise({1280, 1024}, hash64(seed, 1), 14, 14);
+  const cv::Mat fibre = smoothNoise({1280, 1024}, hash64(seed, 2), 0.8, 0.8);
   b.mottle = (blotch + 0.5 * fibre) / std::sqrt(1.25);
   b.grain = smoothNoise({2048, 256}, hash64(seed, 3), 60, 1.2);
   const cv::Mat coarse = smoothNoise({1024, 1024}, hash64(seed, 4), 20, 20);
@@ -140,14 +140,13 @@ PrintStyle PrintStyle::random(Rng& rng) {
 
 cv::Mat paintTopFace(const SimBox& box, const PrintStyle& style, const TextureBank& bank, Rng& rng) {
   const int cols = static_cast<int>(std::ceil(box.solid.size[0])), rows = static_cast<int>(std::ceil(box.solid.size[1]));
-  cv::Mat tex(rows, cols, CV_8U);
-  for (int j = 0; j < rows; ++j) {
-    auto* row = tex.ptr<std::uint8_t>(j);
-    for (int i = 0; i < cols; ++i) {
-      const float m = sampleWrap(bank.mottle, box.noiseOffset.x + i, box.noiseOffset.y + j);
-      row[i] = cv::saturate_cast<std::uint8_t>(255.0f * box.albedo * (1.0f + 0.035f * m));
-    }
-  }
+  cv::Mat tex;
+  // A window of the shared mottle (the bank is larger than any box that fits the pallet).
+  const int ox = static_cast<int>(box.noiseOffset.x) % std::max(1, bank.mottle.cols - cols + 1);
+  const int oy = static_cast<int>(box.noiseOffset.y) % std::max(1, bank.mottle.rows - rows + 1);
+  const cv::Rect window(ox, oy, std::min(cols, bank.mottle.cols), std::min(rows, bank.mottle.rows));
+  bank.mottle(window).convertTo(tex, CV_8U, 255.0 * box.albedo * 0.035, 255.0 * box.albedo);
+  if (tex.size() != cv::Size(cols, rows)) cv::resize(tex, tex, cv::Size(cols, rows));
   const double mid = box.solid.size[1] / 2;
   // The flaps meet along the length axis; the seam shows as a thin dark line.
   cv::line(tex, {0, static_cast<int>(mid)}, {cols - 1, static_cast<int>(mid)},

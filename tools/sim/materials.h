@@ -14,7 +14,7 @@ namespace pv::sim {
 
 // Zero-mean, unit-variance noise textures, sampled with wrap-around (1 texel per mm).
 struct TextureBank {
-  cv::Mat mottle;    // CV_32F 1024x1024, cardboard blotches and fibres
+  cv::Mat mottle;    // CV_32F 1280x1024, cardboard blotches and fibres
   cv::Mat grain;     // CV_32F 256x2048, wood grain along the columns (x)
   cv::Mat concrete;  // CV_32F 1024x1024
 

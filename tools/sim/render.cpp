@@ -239,9 +239,11 @@ cv::Mat expose(const cv::Mat& radiance, const cv::Mat* vig, const Lighting& ligh
       for (int x = 0; x < img.cols; ++x) {
         double v = light.black + in[x];
         if (noise) {
+          // Sum of four 16-bit uniforms (Irwin-Hall), scaled to unit variance: Gaussian
+          // enough for sensor noise and far cheaper than Box-Muller.
           const std::uint64_t h = hash64(noiseKey, static_cast<std::uint64_t>(y) * img.cols + x);
-          const double u1 = 1.0 - unitFromBits(h), u2 = unitFromBits(mix64(h));
-          const double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+          const double sum = static_cast<double>((h & 0xffff) + ((h >> 16) & 0xffff) + ((h >> 32) & 0xffff) + (h >> 48));
+          const double g = (sum / 65536.0 - 2.0) * 1.7320508075688772;
           v += g * std::sqrt(light.noiseRead * light.noiseRead + light.noiseShot * std::max(0.0, v));
         }
         o[x] = cv::saturate_cast<std::uint8_t>(v);
