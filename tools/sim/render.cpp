@@ -264,6 +264,29 @@ SceneRenderer::SceneRenderer(const Rig& rig, const TextureBank& bank, const cv::
   vignetteRight_ = vignette(cornersRight_);
 }
 
+cv::Mat SceneRenderer::surfacePoints(const SimScene& scene) const {
+  std::vector<PreparedBox> boxes;
+  boxes.reserve(scene.boxes.size());
+  for (const SimBox& b : scene.boxes) boxes.emplace_back(b.solid);
+  const CameraModel& cam = rig_.left;
+  const TileCaster caster(boxes, cam);
+  cv::Mat points(cam.size, CV_32FC3);
+  cv::parallel_for_(cv::Range(0, cam.size.height), [&](const cv::Range& rows) {
+    for (int py = rows.start; py < rows.end; ++py) {
+      const auto* c0 = cornersLeft_.ptr<cv::Vec2f>(py);
+      const auto* c1 = cornersLeft_.ptr<cv::Vec2f>(py + 1);
+      auto* out = points.ptr<cv::Vec3f>(py);
+      for (int px = 0; px < cam.size.width; ++px) {
+        const cv::Vec2f n = 0.25f * (c0[px] + c0[px + 1] + c1[px] + c1[px + 1]);
+        const cv::Vec3d local(n[0], n[1], 1.0);
+        const Hit hit = caster.cast(cam.centre, cam.camToRobot * local, px, py);
+        out[px] = cv::Vec3f(local * hit.t);  // camera-frame ray scaled to the hit
+      }
+    }
+  });
+  return points;
+}
+
 StereoImages SceneRenderer::render(const SimScene& scene, const RenderOptions& options) const {
   std::vector<PreparedBox> boxes;
   boxes.reserve(scene.boxes.size());

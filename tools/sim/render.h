@@ -37,6 +37,9 @@ class SceneRenderer {
   SceneRenderer(const Rig& rig, const TextureBank& bank, const cv::Mat& pattern);
 
   StereoImages render(const SimScene& scene, const RenderOptions& options) const;
+  // The surface point seen through the centre of every raw left-image pixel, in left-camera
+  // coordinates (mm): CV_32FC3 of the image size. The floor is seen where nothing else is.
+  cv::Mat surfacePoints(const SimScene& scene) const;
 
   const Rig& rig() const { return rig_; }
 

@@ -121,29 +121,33 @@ const cv::Mat& CellSimulator::pattern() const { return state_->pattern; }
 
 RangeParams CellSimulator::rangeParams() const {
   const StereoCalibration& c = state_->rig.calibration;
-  cv::Mat R1, R2, P1, P2, Q;
-  cv::stereoRectify(cv::Mat(c.K1), c.D1, cv::Mat(c.K2), c.D2, c.imageSize, cv::Mat(c.R), cv::Mat(c.T), R1, R2, P1, P2,
-                    Q);
-  const double fb = -P2.at<double>(0, 3), offset = P1.at<double>(0, 2) - P2.at<double>(0, 2);
   double highest = kPalletHeightMm;
-  int layers = state_->options.scenes.maxLayers;
   double tallest = 0;
   for (const auto& m : state_->models) tallest = std::max(tallest, m.sizeMm[2]);
-  highest += layers * tallest * (1 + state_->options.scenes.sizeVariation);
+  highest += state_->options.scenes.maxLayers * tallest * (1 + state_->options.scenes.sizeVariation);
   const Rig& rig = state_->rig;
-  const cv::Matx33d r1(R1);
   double dMin = 1e300, dMax = -1e300;
-  for (int v = 0; v < c.imageSize.height; v += 32)
-    for (int u = 0; u < c.imageSize.width; u += 32) {
-      const cv::Vec3d d = rig.left.rayThrough(u, v);
-      for (double z : {0.0, highest}) {
-        const double t = (z - rig.left.centre[2]) / d[2];
-        const cv::Vec3d pc = r1 * rig.left.toCamera(rig.left.centre + d * t);
-        const double disp = fb / pc[2] + offset;
-        dMin = std::min(dMin, disp);
-        dMax = std::max(dMax, disp);
+  // The rectified focal length depends on the free scaling: alpha 1 (every raw pixel kept,
+  // what pipeline/stereo uses) and OpenCV's default -1 differ by 30 % for converging
+  // cameras; cover both.
+  for (double alpha : {-1.0, 1.0}) {
+    cv::Mat R1, R2, P1, P2, Q;
+    cv::stereoRectify(cv::Mat(c.K1), c.D1, cv::Mat(c.K2), c.D2, c.imageSize, cv::Mat(c.R), cv::Mat(c.T), R1, R2, P1,
+                      P2, Q, cv::CALIB_ZERO_DISPARITY, alpha, c.imageSize);
+    const double fb = -P2.at<double>(0, 3), offset = P1.at<double>(0, 2) - P2.at<double>(0, 2);
+    const cv::Matx33d r1(R1);
+    for (int v = 0; v < c.imageSize.height; v += 32)
+      for (int u = 0; u < c.imageSize.width; u += 32) {
+        const cv::Vec3d d = rig.left.rayThrough(u, v);
+        for (double z : {0.0, highest}) {
+          const double t = (z - rig.left.centre[2]) / d[2];
+          const cv::Vec3d pc = r1 * rig.left.toCamera(rig.left.centre + d * t);
+          const double disp = fb / pc[2] + offset;
+          dMin = std::min(dMin, disp);
+          dMax = std::max(dMax, disp);
+        }
       }
-    }
+  }
   RangeParams p;
   const double scale = static_cast<double>(p.width) / c.imageSize.width;
   p.minDisparity = static_cast<int>(std::floor(dMin * scale * 0.9));
@@ -220,6 +224,8 @@ std::vector<TruthObject> CellSimulator::truth(const SimScene& scene) const {
   }
   return out;
 }
+
+cv::Mat CellSimulator::surfacePoints(const SimScene& scene) const { return state_->renderer->surfacePoints(scene); }
 
 SceneBundle CellSimulator::render(int index) const { return render(scene(index), index); }
 

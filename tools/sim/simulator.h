@@ -62,7 +62,8 @@ class CellSimulator {
   const Rig& rig() const;
   const cv::Mat& pattern() const;  // the projector slide (CV_8U, 0/255 per cell)
   // `range:` parameters that cover the depths from the floor to the highest possible stack
-  // at the default range width (320 px), with 10 % margin on either side.
+  // at the default range width (320 px), for stereoRectify with alpha 1 and -1, with 10 %
+  // margin on either side.
   RangeParams rangeParams() const;
   // cell.yaml text: calibration, models, range; loadable by loadCellConfig.
   std::string cellYaml(const std::string& calibrationFile = "stereo.yaml") const;
@@ -74,6 +75,9 @@ class CellSimulator {
   SimScene planeScene(double heightMm) const;
   // The pickable boxes of a scene (see the truth convention above).
   std::vector<TruthObject> truth(const SimScene& scene) const;
+  // Ground truth for the range image: the surface point seen through the centre of every raw
+  // left-image pixel, in left-camera coordinates (mm), CV_32FC3 of the image size.
+  cv::Mat surfacePoints(const SimScene& scene) const;
 
   // Images, meta.json and truth.json of scene `index` / of any scene (custom box lists).
   SceneBundle render(int index) const;

@@ -233,6 +233,15 @@ TEST(SimScene, PlaneSceneIsSeenAtItsHeightEverywhere) {
       ASSERT_EQ(h.face, kTop);
       EXPECT_NEAR(cam.centre[2] + h.t * d[2], 700, 1e-9);
     }
+  const cv::Mat points = sim.surfacePoints(s);
+  ASSERT_EQ(points.size(), sim.calibration().imageSize);
+  const cv::Matx44d& H = sim.calibration().cameraToRobot;
+  for (int v = 0; v < points.rows; v += 13)
+    for (int u = 0; u < points.cols; u += 13) {
+      const cv::Vec3f p = points.at<cv::Vec3f>(v, u);
+      const cv::Vec4d r = H * cv::Vec4d(p[0], p[1], p[2], 1);
+      ASSERT_NEAR(r[2], 700, 0.01) << u << "," << v;
+    }
   const SceneBundle b = sim.render(s);
   ASSERT_TRUE(b.truth);
   EXPECT_TRUE(b.truth->empty());
