@@ -21,14 +21,31 @@ cv::Mat hashNoise(cv::Size size, std::uint64_t seed) {
 }
 
 // Gaussian-smoothed noise that tiles seamlessly, normalized to zero mean and unit variance.
+// Wide blurs are computed on a coarser grid and interpolated up: the same look, a fraction
+// of the work.
 cv::Mat smoothNoise(cv::Size size, std::uint64_t seed, double sigmaX, double sigmaY) {
-  const cv::Mat raw = hashNoise(size, seed);
-  const int bx = std::min(size.width - 1, static_cast<int>(std::ceil(3 * sigmaX)) + 1);
-  const int by = std::min(size.height - 1, static_cast<int>(std::ceil(3 * sigmaY)) + 1);
-  cv::Mat padded, blurred;
+  auto factor = [](double sigma, int n) {  // a power of two dividing n, at most sigma / 2
+    int f = 8;
+    while (f > 1 && (f > sigma / 2 || n % f != 0)) f /= 2;
+    return f;
+  };
+  const int fx = factor(sigmaX, size.width), fy = factor(sigmaY, size.height);
+  const cv::Size coarse(size.width / fx, size.height / fy);
+  const double sx = sigmaX / fx, sy = sigmaY / fy;
+  const cv::Mat raw = hashNoise(coarse, seed);
+  const int bx = std::min(coarse.width - 1, static_cast<int>(std::ceil(3 * sx)) + 2);
+  const int by = std::min(coarse.height - 1, static_cast<int>(std::ceil(3 * sy)) + 2);
+  cv::Mat padded, blurred, out;
   cv::copyMakeBorder(raw, padded, by, by, bx, bx, cv::BORDER_WRAP);
-  cv::GaussianBlur(padded, blurred, cv::Size(0, 0), sigmaX, sigmaY, cv::BORDER_REFLECT);
-  cv::Mat out = blurred(cv::Rect(bx, by, size.width, size.height)).clone();
+  cv::GaussianBlur(padded, blurred, cv::Size(0, 0), sx, sy, cv::BORDER_REFLECT);
+  if (fx == 1 && fy == 1) {
+    out = blurred(cv::Rect(bx, by, size.width, size.height)).clone();
+  } else {
+    // Interpolate with the wrapped border in place so that the result tiles too.
+    cv::Mat up;
+    cv::resize(blurred, up, cv::Size(padded.cols * fx, padded.rows * fy), 0, 0, cv::INTER_CUBIC);
+    out = up(cv::Rect(bx * fx, by * fy, size.width, size.height)).clone();
+  }
   cv::Scalar mean, sd;
   cv::meanStdDev(out, mean, sd);
   out = (out - mean[0]) / std::max(1e-9, sd[0]);

@@ -175,76 +175,98 @@ std::vector<SimBox> eurPallet(cv::Point2d centre, double angle, Rng& rng) {
   return parts;
 }
 
+namespace {
+
+// What all boxes of one load share.
+struct LoadStyle {
+  float albedo;
+  float bevel, bevelWidth;
+  PrintStyle print;
+  cv::Point2d palletCentre;
+  double palletAngle;
+};
+
+// Adds one layer of boxes in `design` (mirrored on odd layers) to `scene`; boxes rest on the
+// highest box of the previous layer below them (from index prevStart on), or on the deck.
+void addLayer(SimScene& scene, const LayerDesign& design, const ModelConfig& model, int layer, size_t prevStart,
+              const LoadStyle& style, const SceneOptions& o, const TextureBank& bank, Rng& rng) {
+  auto placed = layLayer(design, model, layer % 2 == 1, o, rng);
+  const cv::Point2d shift(rng.uniform(-6, 6), rng.uniform(-6, 6));
+  if (layer == scene.layers - 1 && !rng.chance(o.fullTopLayerChance) && placed.size() > 1) {
+    const int keep = rng.uniformInt(1, static_cast<int>(placed.size()) - 1);
+    for (size_t i = placed.size() - 1; i > 0; --i)
+      std::swap(placed[i], placed[static_cast<size_t>(rng.uniformInt(0, static_cast<int>(i)))]);
+    placed.resize(static_cast<size_t>(keep));
+  }
+  const size_t layerStart = scene.boxes.size();
+  const double c = std::cos(style.palletAngle), s = std::sin(style.palletAngle);
+  for (const Placed& p : placed) {
+    const double px = (design.transposed ? p.v : p.u) + shift.x, py = (design.transposed ? p.u : p.v) + shift.y;
+    const double phi = design.transposed ? 90.0 - p.phiDeg : p.phiDeg;
+    SimBox b;
+    b.solid.centre = {style.palletCentre.x + c * px - s * py, style.palletCentre.y + s * px + c * py};
+    b.solid.angleRad = style.palletAngle + deg2rad(phi);
+    b.solid.size = p.size;
+    b.material = Material::kCardboard;
+    b.albedo = style.albedo * static_cast<float>(rng.uniform(0.97, 1.03));
+    b.bevel = style.bevel;
+    b.bevelWidthMm = style.bevelWidth;
+    b.noiseOffset = cv::Point2f(static_cast<float>(rng.uniform(0, 1024)), static_cast<float>(rng.uniform(0, 1024)));
+    b.layer = layer;
+    b.model = model.name;
+    b.symmetryDeg = model.symmetryDeg();
+    double z0 = kPalletHeightMm;
+    if (layer > 0) {
+      z0 = 0;
+      for (size_t k = prevStart; k < layerStart; ++k)
+        if (footprintsOverlap(b.solid, scene.boxes[k].solid, 1.0)) z0 = std::max(z0, scene.boxes[k].solid.top());
+      if (z0 == 0)  // overhanging entirely (cannot happen with the band patterns)
+        for (size_t k = prevStart; k < layerStart; ++k) z0 = std::max(z0, scene.boxes[k].solid.top());
+    }
+    b.solid.z0 = z0;
+    // Only the two highest layers can show their tops; the others stay plain.
+    if (o.decorations && layer >= scene.layers - 2) {
+      Rng paintRng = rng.fork(scene.boxes.size());
+      b.topTexture = static_cast<int>(scene.textures.size());
+      scene.textures.push_back(paintTopFace(b, style.print, bank, paintRng));
+    }
+    scene.boxes.push_back(std::move(b));
+  }
+}
+
+}  // namespace
+
 SimScene generateScene(const SceneOptions& o, const TextureBank& bank, std::uint64_t seed) {
   Rng rng(seed);
   SimScene scene;
   scene.noiseSeed = rng.next();
-  const cv::Point2d palletCentre(rng.uniform(-15, 15), rng.uniform(-15, 15));
-  const double palletAngle = deg2rad(rng.uniform(-1.5, 1.5));
+  LoadStyle style;
+  style.palletCentre = cv::Point2d(rng.uniform(-15, 15), rng.uniform(-15, 15));
+  style.palletAngle = deg2rad(rng.uniform(-1.5, 1.5));
   Rng palletRng = rng.fork(1);
-  scene.boxes = eurPallet(palletCentre, palletAngle, palletRng);
+  scene.boxes = eurPallet(style.palletCentre, style.palletAngle, palletRng);
   scene.floorAlbedo = static_cast<float>(rng.uniform(0.28, 0.45));
   const bool empty = o.models.empty() || rng.chance(o.emptyRatio);
-  const ModelConfig& model = o.models[o.models.empty() ? 0 : rng.uniformInt(0, static_cast<int>(o.models.size()) - 1)];
+  const int modelIndex = o.models.empty() ? -1 : rng.uniformInt(0, static_cast<int>(o.models.size()) - 1);
   const bool white = rng.chance(0.15);
-  const float boxAlbedo = static_cast<float>(white ? rng.uniform(0.72, 0.82) : rng.uniform(0.45, 0.68));
-  scene.lighting = randomLighting(o, boxAlbedo, rng);
+  style.albedo = static_cast<float>(white ? rng.uniform(0.72, 0.82) : rng.uniform(0.45, 0.68));
+  scene.lighting = randomLighting(o, style.albedo, rng);
   if (empty) return scene;
 
+  const ModelConfig& model = o.models[static_cast<size_t>(modelIndex)];
   scene.model = model.name;
   scene.layers = rng.uniformInt(o.minLayers, o.maxLayers);
   const auto designs = layerDesigns(model.sizeMm[0], model.sizeMm[1]);
-  const LayerDesign& design = designs[rng.uniformInt(0, static_cast<int>(designs.size()) - 1)];
-  const PrintStyle print = PrintStyle::random(rng);
-  const float bevel = o.bevels ? static_cast<float>(rng.uniform(0.2, 0.4)) : 0.0f;
-  const float bevelWidth = static_cast<float>(rng.uniform(1.2, 2.2));
-  const double c = std::cos(palletAngle), s = std::sin(palletAngle);
-  const size_t palletParts = scene.boxes.size();
-  size_t layerStart = palletParts, prevStart = palletParts;
+  const LayerDesign& design = designs[static_cast<size_t>(rng.uniformInt(0, static_cast<int>(designs.size()) - 1))];
+  style.print = PrintStyle::random(rng);
+  style.bevel = o.bevels ? static_cast<float>(rng.uniform(0.2, 0.4)) : 0.0f;
+  style.bevelWidth = static_cast<float>(rng.uniform(1.2, 2.2));
+  size_t prevStart = scene.boxes.size();
   for (int layer = 0; layer < scene.layers; ++layer) {
-    Rng layerRng = rng.fork(100 + layer);
-    auto placed = layLayer(design, model, layer % 2 == 1, o, layerRng);
-    const cv::Point2d shift(layerRng.uniform(-6, 6), layerRng.uniform(-6, 6));
-    if (layer == scene.layers - 1 && !layerRng.chance(o.fullTopLayerChance) && placed.size() > 1) {
-      const int keep = layerRng.uniformInt(1, static_cast<int>(placed.size()) - 1);
-      for (size_t i = placed.size() - 1; i > 0; --i)
-        std::swap(placed[i], placed[static_cast<size_t>(layerRng.uniformInt(0, static_cast<int>(i)))]);
-      placed.resize(static_cast<size_t>(keep));
-    }
-    prevStart = layerStart;
-    layerStart = scene.boxes.size();
-    for (const Placed& p : placed) {
-      const double px = (design.transposed ? p.v : p.u) + shift.x, py = (design.transposed ? p.u : p.v) + shift.y;
-      const double phi = design.transposed ? 90.0 - p.phiDeg : p.phiDeg;
-      SimBox b;
-      b.solid.centre = {palletCentre.x + c * px - s * py, palletCentre.y + s * px + c * py};
-      b.solid.angleRad = palletAngle + deg2rad(phi);
-      b.solid.size = p.size;
-      b.material = Material::kCardboard;
-      b.albedo = boxAlbedo * static_cast<float>(layerRng.uniform(0.97, 1.03));
-      b.bevel = bevel;
-      b.bevelWidthMm = bevelWidth;
-      b.noiseOffset = cv::Point2f(static_cast<float>(layerRng.uniform(0, 1024)), static_cast<float>(layerRng.uniform(0, 1024)));
-      b.layer = layer;
-      b.model = model.name;
-      b.symmetryDeg = model.symmetryDeg();
-      // Resting on the highest box below it (or the deck).
-      double z0 = kPalletHeightMm;
-      if (layer > 0) {
-        z0 = 0;
-        for (size_t k = prevStart; k < layerStart; ++k)
-          if (footprintsOverlap(b.solid, scene.boxes[k].solid, 1.0)) z0 = std::max(z0, scene.boxes[k].solid.top());
-        if (z0 == 0)
-          for (size_t k = prevStart; k < layerStart; ++k) z0 = std::max(z0, scene.boxes[k].solid.top());
-      }
-      b.solid.z0 = z0;
-      if (o.decorations && layer >= scene.layers - 2) {
-        Rng paintRng = layerRng.fork(scene.boxes.size());
-        b.topTexture = static_cast<int>(scene.textures.size());
-        scene.textures.push_back(paintTopFace(b, print, bank, paintRng));
-      }
-      scene.boxes.push_back(std::move(b));
-    }
+    Rng layerRng = rng.fork(100 + static_cast<std::uint64_t>(layer));
+    const size_t start = scene.boxes.size();
+    addLayer(scene, design, model, layer, prevStart, style, o, bank, layerRng);
+    prevStart = start;
   }
   return scene;
 }
