@@ -252,6 +252,11 @@ SceneBundle CellSimulator::render(const SimScene& scene, int index) const {
       {"camera_ids", {{"left", "sim-left"}, {"right", "sim-right"}}},
       {"projector", {{"left", "on"}, {"right", "on"}, {"gray", "off"}}},
       {"timestamps_us", {{"left", t0}, {"right", t0}, {"gray", t0 + 60'000}}},
+      // The projector-on pair is exposed shorter than the gray image (the room light's share).
+      {"exposure_us",
+       {{"left", std::round(20000 * l.onAmbientGain / l.grayGain)},
+        {"right", std::round(20000 * l.onAmbientGain / l.grayGain)},
+        {"gray", 20000}}},
       {"lighting",
        {{"gray_gain", l.grayGain}, {"on_ambient_gain", l.onAmbientGain}, {"projector_gain", l.projectorGain},
         {"right_gain", l.rightGain}, {"black", l.black}}},
