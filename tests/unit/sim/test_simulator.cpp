@@ -262,3 +262,72 @@ TEST(SimModels, NamesAndCustomSizes) {
 
 }  // namespace
 }  // namespace pv::sim
+
+namespace pv::sim {
+namespace {
+
+// Where the projector cannot see the floor (behind a tall box) no dots land; elsewhere they do.
+TEST(SimProjector, TallBoxCastsADotFreeShadow) {
+  SimulatorOptions o;
+  o.rig.imageSize = cv::Size(640, 512);
+  o.render.noise = false;
+  o.render.blur = false;
+  auto sim = CellSimulator::create(o);
+  ASSERT_TRUE(sim) << sim.error().message;
+  SimScene s;
+  SimBox tower;
+  tower.solid.centre = {-450, 0};
+  tower.solid.size = cv::Vec3d(300, 300, 900);
+  tower.material = Material::kMatte;
+  s.boxes.push_back(tower);
+  s.floorAlbedo = 0.5f;
+  SimScene dark = s;
+  dark.lighting.projectorGain = 0;
+  const cv::Mat on = sim->render(s).left, off = sim->render(dark).left;
+  cv::Mat dots;
+  cv::absdiff(on, off, dots);
+  const cv::Mat points = sim->surfacePoints(s);
+  const cv::Matx44d& H = sim->calibration().cameraToRobot;
+  const CameraModel& proj = sim->rig().projector;
+  std::vector<PreparedBox> boxes{PreparedBox(tower.solid)};
+  auto shadowed = [&](const cv::Vec3d& p) {  // the projector's ray to p hits the tower first
+    const cv::Vec3d d = p - proj.centre;
+    return castAll(boxes, proj.centre, d).t < 1 - 1e-6;
+  };
+  int inShadow = 0, lit = 0;
+  double litSum = 0;
+  auto floorAt = [&](int u, int v) {
+    const cv::Vec3f c = points.at<cv::Vec3f>(std::clamp(v, 0, points.rows - 1), std::clamp(u, 0, points.cols - 1));
+    return H * cv::Vec4d(c[0], c[1], c[2], 1);
+  };
+  for (int v = 0; v < points.rows; v += 3)
+    for (int u = 0; u < points.cols; u += 3) {
+      const cv::Vec4d r = floorAt(u, v);
+      bool floorAround = true;  // the whole pixel sees the floor, not the tower's outline
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) floorAround = floorAround && std::abs(floorAt(u + du, v + dv)[2]) < 1e-3;
+      if (!floorAround) continue;
+      const cv::Vec3d p(r[0], r[1], 0);
+      // Keep away from the shadow's border.
+      bool all = true, none = true;
+      for (double dx : {-15.0, 15.0})
+        for (double dy : {-15.0, 15.0}) {
+          const bool sh = shadowed(p + cv::Vec3d(dx, dy, 0));
+          all = all && sh;
+          none = none && !sh;
+        }
+      if (all) {
+        ++inShadow;
+        EXPECT_LE(dots.at<uchar>(v, u), 1) << "dot in the shadow at " << u << "," << v;
+      } else if (none) {
+        ++lit;
+        litSum += dots.at<uchar>(v, u);
+      }
+    }
+  EXPECT_GT(inShadow, 200);
+  ASSERT_GT(lit, 1000);
+  EXPECT_GT(litSum / lit, 10);
+}
+
+}  // namespace
+}  // namespace pv::sim
