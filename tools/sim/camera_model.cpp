@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <opencv2/core/utility.hpp>
+
 #include "common/angles.h"
 
 namespace pv::sim {
@@ -74,15 +76,17 @@ cv::Vec3d CameraModel::rayThrough(double u, double v) const {
 
 cv::Mat cornerRayMap(const CameraModel& cam) {
   cv::Mat map(cam.size.height + 1, cam.size.width + 1, CV_32FC2);
-  for (int j = 0; j <= cam.size.height; ++j) {
-    auto* row = map.ptr<cv::Vec2f>(j);
-    const double yd = (j - 0.5 - cam.K(1, 2)) / cam.K(1, 1);
-    for (int i = 0; i <= cam.size.width; ++i) {
-      const double xd = (i - 0.5 - cam.K(0, 2) - cam.K(0, 1) * yd) / cam.K(0, 0);
-      const cv::Point2d n = undistortNormalized({xd, yd}, cam.dist);
-      row[i] = cv::Vec2f(static_cast<float>(n.x), static_cast<float>(n.y));
+  cv::parallel_for_(cv::Range(0, map.rows), [&](const cv::Range& rows) {
+    for (int j = rows.start; j < rows.end; ++j) {
+      auto* row = map.ptr<cv::Vec2f>(j);
+      const double yd = (j - 0.5 - cam.K(1, 2)) / cam.K(1, 1);
+      for (int i = 0; i <= cam.size.width; ++i) {
+        const double xd = (i - 0.5 - cam.K(0, 2) - cam.K(0, 1) * yd) / cam.K(0, 0);
+        const cv::Point2d n = undistortNormalized({xd, yd}, cam.dist);
+        row[i] = cv::Vec2f(static_cast<float>(n.x), static_cast<float>(n.y));
+      }
     }
-  }
+  });
   return map;
 }
 

@@ -95,7 +95,12 @@ Radiance shade(const ShadeContext& ctx, const Hit& hit, const cv::Vec3d& o, cons
   cv::Vec3d normal(0, 0, 1);
   float albedo, ambient = 1.0f;
   if (hit.box < 0) {
-    albedo = scene.floorAlbedo * (1.0f + 0.08f * sampleWrap(ctx.bank->concrete, p[0] / 2, p[1] / 2));
+    float base = scene.floorAlbedo;
+    for (const FloorStripe& f : scene.floorStripes) {
+      const double across = -(p[0] - f.point.x) * std::sin(f.angleRad) + (p[1] - f.point.y) * std::cos(f.angleRad);
+      if (std::abs(across) < f.widthMm / 2) base = f.albedo;
+    }
+    albedo = base * (1.0f + 0.08f * sampleWrap(ctx.bank->concrete, p[0] / 2, p[1] / 2));
   } else {
     const PreparedBox& b = (*ctx.boxes)[static_cast<size_t>(hit.box)];
     const SimBox& sb = scene.boxes[static_cast<size_t>(hit.box)];

@@ -246,6 +246,16 @@ SimScene generateScene(const SceneOptions& o, const TextureBank& bank, std::uint
   Rng palletRng = rng.fork(1);
   scene.boxes = eurPallet(style.palletCentre, style.palletAngle, palletRng);
   scene.floorAlbedo = static_cast<float>(rng.uniform(0.28, 0.45));
+  if (rng.chance(0.5)) {  // a lane marking beside the pallet place
+    FloorStripe f;
+    const bool alongX = rng.chance(0.5);
+    const double side = rng.chance(0.5) ? 1 : -1;
+    f.angleRad = deg2rad((alongX ? 0 : 90) + rng.uniform(-2, 2));
+    f.point = alongX ? cv::Point2d(0, side * rng.uniform(520, 700)) : cv::Point2d(side * rng.uniform(720, 950), 0);
+    f.widthMm = rng.uniform(50, 100);
+    f.albedo = static_cast<float>(rng.uniform(0.55, 0.8));
+    scene.floorStripes.push_back(f);
+  }
   const bool empty = o.models.empty() || rng.chance(o.emptyRatio);
   const int modelIndex = o.models.empty() ? -1 : rng.uniformInt(0, static_cast<int>(o.models.size()) - 1);
   const bool white = rng.chance(0.15);

@@ -39,8 +39,18 @@ struct Lighting {
   double noiseShot = 0.05;
 };
 
+// A painted line on the floor (lane marking): the points within width/2 of the line through
+// `point` along `angleRad`.
+struct FloorStripe {
+  cv::Point2d point;
+  double angleRad = 0;
+  double widthMm = 75;
+  float albedo = 0.7f;
+};
+
 struct SimScene {
   std::vector<SimBox> boxes;
+  std::vector<FloorStripe> floorStripes;
   // CV_8UC1 top-face albedo x 255, 1 texel per mm, as seen from above: columns run along the
   // box's local x (length), rows along its local -y (so text painted with putText reads right).
   std::vector<cv::Mat> textures;
