@@ -70,7 +70,9 @@ void registerSimulate(CLI::App& app, int& rc) {
   cmd->add_option("--empty-ratio", args->emptyRatio, "share of empty pallets")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  cmd->add_option("--max-layers", args->maxLayers, "most layers on a pallet")->check(CLI::Range(1, 6))->capture_default_str();
+  cmd->add_option("--max-layers", args->maxLayers, "most layers on a pallet (higher stacks leave the view)")
+      ->check(CLI::Range(1, 4))
+      ->capture_default_str();
   cmd->add_option("--width", args->width, "image width in pixels (the field of view stays)")
       ->check(CLI::Range(160, 8192))
       ->capture_default_str();
