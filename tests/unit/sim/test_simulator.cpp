@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/angles.h"
@@ -327,6 +328,41 @@ TEST(SimProjector, TallBoxCastsADotFreeShadow) {
   EXPECT_GT(inShadow, 200);
   ASSERT_GT(lit, 1000);
   EXPECT_GT(litSum / lit, 10);
+}
+
+}  // namespace
+}  // namespace pv::sim
+
+namespace pv::sim {
+namespace {
+
+// Every top face of the dataset and the floor fall inside cell.yaml's disparity search range,
+// whichever free scaling the rectification uses.
+TEST(SimRange, DisparityRangeCoversFloorAndEveryTopFace) {
+  const CellSimulator sim = makeSim(1280);
+  const RangeParams r = sim.rangeParams();
+  EXPECT_EQ(r.numDisparities % 16, 0);
+  const StereoCalibration& c = sim.calibration();
+  const cv::Matx44d robotToLeft = c.cameraToRobot.inv();
+  std::vector<std::vector<TruthObject>> truths;
+  for (int i = 0; i < 100; ++i) truths.push_back(sim.truth(sim.scene(i)));
+  for (double alpha : {-1.0, 1.0}) {
+    cv::Mat R1, R2, P1, P2, Q;
+    cv::stereoRectify(cv::Mat(c.K1), c.D1, cv::Mat(c.K2), c.D2, c.imageSize, cv::Mat(c.R), cv::Mat(c.T), R1, R2, P1,
+                      P2, Q, cv::CALIB_ZERO_DISPARITY, alpha, c.imageSize);
+    const double scale = static_cast<double>(r.width) / c.imageSize.width;
+    auto disparity = [&](const cv::Vec3d& robot) {
+      const cv::Vec4d l = robotToLeft * cv::Vec4d(robot[0], robot[1], robot[2], 1);
+      const cv::Vec3d rect = cv::Matx33d(R1) * cv::Vec3d(l[0], l[1], l[2]);
+      return scale * (-P2.at<double>(0, 3) / rect[2] + P1.at<double>(0, 2) - P2.at<double>(0, 2));
+    };
+    auto inside = [&](double d) { return d >= r.minDisparity && d < r.minDisparity + r.numDisparities - 1; };
+    for (const cv::Vec3d& floor : {cv::Vec3d(-900, -700, 0), cv::Vec3d(900, 700, 0), cv::Vec3d(0, 0, 0)})
+      EXPECT_TRUE(inside(disparity(floor))) << "floor, alpha " << alpha << ": " << disparity(floor);
+    for (size_t i = 0; i < truths.size(); ++i)
+      for (const auto& t : truths[i])
+        EXPECT_TRUE(inside(disparity({t.x, t.y, t.z}))) << "scene " << i << ", alpha " << alpha;
+  }
 }
 
 }  // namespace
