@@ -1,2 +1,4 @@
 # Calibration algorithms: stereo (chessboard), camera-to-robot (rigid 3-D), image-to-robot (planar affine).
-pv_add_library(pv_calib SOURCES placeholder.cpp DEPS pv_config pv_scene ${OpenCV_LIBS})
+pv_add_library(pv_calib
+  SOURCES plane_calibration.cpp
+  DEPS pv_config pv_scene ${OpenCV_LIBS} Eigen3::Eigen)
