@@ -1,2 +1,5 @@
-# Unit tests of calib.
-pv_add_test(test_calib SOURCES test_plane_calibration.cpp DEPS pv_calib)
+# Unit tests of calib: the fitting kernels against exact synthetic data, the file formats,
+# and the stereo calibration on the real chessboard pairs of Debian's opencv-doc.
+pv_add_test(test_calib
+  SOURCES test_plane_calibration.cpp test_rigid_fit.cpp test_affine_fit.cpp test_epipolar.cpp test_pair_table.cpp
+  DEPS pv_calib)
