@@ -98,7 +98,8 @@ std::string listNotFound(const std::vector<StereoViewReport>& reports) {
 
 bool detectChessboard(const cv::Mat& gray, cv::Size inner, std::vector<cv::Point2f>& corners) {
   corners.clear();
-  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
+  // FAST_CHECK: without it the classic detector spends seconds on an image without a board.
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK;
   if (cv::findChessboardCorners(gray, inner, corners, flags)) {
     cv::cornerSubPix(gray, corners, cv::Size(11, 11), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 50, 0.001));
@@ -106,8 +107,8 @@ bool detectChessboard(const cv::Mat& gray, cv::Size inner, std::vector<cv::Point
   }
   corners.clear();
   // The sector-based detector copes with blur and strong perspective where the classic one
-  // gives up; its corners are already sub-pixel.
-  if (cv::findChessboardCornersSB(gray, inner, corners, cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY))
+  // gives up; its corners are already sub-pixel. (EXHAUSTIVE would cost seconds per image.)
+  if (cv::findChessboardCornersSB(gray, inner, corners, cv::CALIB_CB_ACCURACY))
     return true;
   corners.clear();
   return false;

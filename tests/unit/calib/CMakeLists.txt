@@ -2,4 +2,5 @@
 # and the stereo calibration on the real chessboard pairs of Debian's opencv-doc.
 pv_add_test(test_calib
   SOURCES test_plane_calibration.cpp test_rigid_fit.cpp test_affine_fit.cpp test_epipolar.cpp test_pair_table.cpp
+          test_stereo_calibration.cpp
   DEPS pv_calib)

@@ -1,0 +1,133 @@
+// Stereo calibration on real chessboard pairs: Debian's opencv-doc ships left01..14.jpg and
+// right01..14.jpg (no pair 10), 640x480, 9x6 inner corners; the square size is not
+// published, 25 mm is assumed (it only scales T).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/calib/stereo_calibration.h"
+#include "pipeline/calib/stereo_views.h"
+
+namespace pv {
+namespace {
+
+const std::string kData = "/usr/share/doc/opencv-doc/examples/data";
+const cv::Size kBoard(9, 6);
+const ChessboardSpec kSpec{kBoard, 25.0};
+
+class OpencvDocPairs : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    if (!std::filesystem::exists(kData + "/left01.jpg")) return;
+    auto set = loadStereoViews(kData + "/left[0-9]*.jpg", kData + "/right[0-9]*.jpg", kBoard);
+    if (set) set_ = new StereoViewSet(std::move(*set));
+  }
+  static void TearDownTestSuite() {
+    delete set_;
+    set_ = nullptr;
+  }
+  void SetUp() override {
+    if (!std::filesystem::exists(kData + "/left01.jpg"))
+      GTEST_SKIP() << "opencv-doc is not installed (" << kData << "; scripts/packages/base.txt installs it)";
+    ASSERT_NE(set_, nullptr) << "the opencv-doc pairs could not be loaded";
+  }
+  static StereoViewSet* set_;
+};
+StereoViewSet* OpencvDocPairs::set_ = nullptr;
+
+}  // namespace
+
+TEST_F(OpencvDocPairs, FindsTheBoardInEveryImage) {
+  ASSERT_EQ(set_->views.size(), 13u);
+  EXPECT_EQ(set_->imageSize, cv::Size(640, 480));
+  for (const auto& v : set_->views) {
+    EXPECT_EQ(v.cornersLeft.size(), 54u) << v.left;
+    EXPECT_EQ(v.cornersRight.size(), 54u) << v.right;
+  }
+}
+
+TEST_F(OpencvDocPairs, MeetsTheReprojectionAndEpipolarTargets) {
+  auto r = calibrateStereo(set_->views, set_->imageSize, kSpec, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_LE(r->rms, 0.5);
+  EXPECT_LE(r->epipolarMean, 0.5);
+  EXPECT_GE(r->usedViews, 8);
+  // The right camera sits to the right of the left one: x_right = R x_left + T, T.x < 0.
+  EXPECT_LT(r->calib.T[0], 0);
+  EXPECT_GT(std::abs(r->calib.T[0]), 5 * std::hypot(r->calib.T[1], r->calib.T[2]));
+  // The left focal length agrees with the independent calibration shipped beside the images
+  // (left_intrinsics.yml, fx = fy = 535.9 px).
+  EXPECT_NEAR(r->calib.K1(0, 0), 535.9, 0.02 * 535.9);
+  EXPECT_NEAR(r->calib.K1(1, 1), 535.9, 0.02 * 535.9);
+  // Every used view has its own figures; every rejected one says why.
+  for (const auto& v : r->views) {
+    EXPECT_GE(v.rms, 0) << v.left;
+    EXPECT_GE(v.epipolarMean, 0) << v.left;
+    EXPECT_EQ(v.used, v.rejected.empty()) << v.left << ": " << v.rejected;
+  }
+}
+
+TEST_F(OpencvDocPairs, RejectsAViewWithDisplacedCorners) {
+  std::vector<StereoViewInput> views = set_->views;
+  // A detection gone wrong: one row of the right board 3 px off.
+  for (int c = 0; c < kBoard.width; ++c) views[5].cornersRight[static_cast<size_t>(2 * kBoard.width + c)].y += 3.0f;
+  auto r = calibrateStereo(views, set_->imageSize, kSpec, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_FALSE(r->views[5].used);
+  EXPECT_NE(r->views[5].rejected.find("outlier"), std::string::npos) << r->views[5].rejected;
+  EXPECT_GT(r->views[5].epipolarMax, 2.0);
+  EXPECT_LE(r->rms, 0.5);
+  EXPECT_LE(r->epipolarMean, 0.5);
+}
+
+TEST_F(OpencvDocPairs, ReportsViewsWithoutTheBoard) {
+  std::vector<StereoViewInput> views = set_->views;
+  views[0].cornersLeft.clear();
+  views[1].cornersLeft.clear();
+  views[1].cornersRight.clear();
+  auto r = calibrateStereo(views, set_->imageSize, kSpec, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_FALSE(r->views[0].foundLeft);
+  EXPECT_TRUE(r->views[0].foundRight);
+  EXPECT_EQ(r->views[0].rejected, "board not found in the left image");
+  EXPECT_EQ(r->views[1].rejected, "board not found in the left and right images");
+  EXPECT_EQ(r->views[0].rms, -1);
+}
+
+TEST_F(OpencvDocPairs, RefusesTooFewViewsNamingTheFilesWithoutTheBoard) {
+  std::vector<StereoViewInput> views(set_->views.begin(), set_->views.begin() + 5);
+  views[2].cornersRight.clear();
+  auto r = calibrateStereo(views, set_->imageSize, kSpec, {});
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::kInvalidArgument);
+  EXPECT_NE(r.error().message.find("too few valid views: 4 of 5"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("right03.jpg"), std::string::npos) << r.error().message;
+}
+
+TEST(Chessboard, NotFoundInAnImageWithoutBoard) {
+  cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
+  cv::randn(blank, 128, 20);
+  std::vector<cv::Point2f> corners{{1, 1}};
+  EXPECT_FALSE(detectChessboard(blank, kBoard, corners));
+  EXPECT_TRUE(corners.empty());
+}
+
+TEST(Chessboard, AlignCornerOrderReversesAnOpposedBoard) {
+  const std::vector<cv::Point2f> ref{{0, 0}, {10, 0}, {20, 1}};
+  std::vector<cv::Point2f> same{{2, 0}, {12, 0}, {22, 1}};
+  std::vector<cv::Point2f> opposed{{22, 1}, {12, 0}, {2, 0}};
+  EXPECT_FALSE(alignCornerOrder(ref, same));
+  EXPECT_TRUE(alignCornerOrder(ref, opposed));
+  EXPECT_EQ(opposed, same);
+}
+
+TEST(Chessboard, ObjectPointsFollowTheSquareSize) {
+  const auto pts = chessboardObjectPoints({{3, 2}, 30.0});
+  ASSERT_EQ(pts.size(), 6u);
+  EXPECT_EQ(pts[1], cv::Point3f(30, 0, 0));
+  EXPECT_EQ(pts[5], cv::Point3f(60, 30, 0));
+}
+
+}  // namespace pv
