@@ -4,3 +4,11 @@ pv_add_test(test_calib
   SOURCES test_plane_calibration.cpp test_rigid_fit.cpp test_affine_fit.cpp test_epipolar.cpp test_pair_table.cpp
           test_stereo_calibration.cpp
   DEPS pv_calib)
+
+# The real pickvision binary on the real pairs (a few seconds: each stereo run detects 26
+# boards and calibrates).
+if(TARGET pickvision)
+  pv_add_test(test_calibrate_cli SOURCES test_calibrate_cli.cpp
+    DEPS pv_calib pv_config nlohmann_json::nlohmann_json LABELS integration)
+  add_dependencies(test_calibrate_cli pickvision)
+endif()
