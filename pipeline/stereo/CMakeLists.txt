@@ -1,1 +1,3 @@
-pv_add_library(pv_stereo SOURCES range.cpp DEPS pv_config ${OpenCV_LIBS})
+pv_add_library(pv_stereo
+  SOURCES range.cpp rectify.cpp disparity_kernels.cpp pfm.cpp
+  DEPS pv_config pv_common ${OpenCV_LIBS})

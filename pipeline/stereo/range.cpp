@@ -1,16 +1,172 @@
 #include "pipeline/stereo/range.h"
 
+#include <algorithm>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
 namespace pv {
+namespace {
+
+std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
+
+double msSince(int64_t t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
+
+cv::Ptr<cv::StereoMatcher> makeMatcher(const RangeParams& p, const DisparitySearch& s) {
+  // Speckle filtering and the left-right check run outside the matcher (filterSpeckles,
+  // leftRightCheck) so that both matchers get exactly the same post-processing.
+  if (p.matcher == StereoMatcherKind::kSemiGlobal) {
+    const int area = p.blockSize * p.blockSize;
+    auto m = cv::StereoSGBM::create(s.minDisparity, s.numDisparities, p.blockSize, 8 * area, 32 * area, -1, 31,
+                                    p.uniquenessRatio, 0, 0, cv::StereoSGBM::MODE_SGBM);
+    return m;
+  }
+  auto m = cv::StereoBM::create(s.numDisparities, p.blockSize);
+  m->setMinDisparity(s.minDisparity);
+  m->setUniquenessRatio(p.uniquenessRatio);
+  m->setSpeckleWindowSize(0);
+  m->setDisp12MaxDiff(-1);
+  m->setTextureThreshold(10);
+  m->setPreFilterCap(31);
+  return m;
+}
+
+}  // namespace
 
 Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const RangeParams& params) {
+  auto rect = computeRectification(calib, params.width);
+  if (!rect) return std::unexpected(rect.error());
+  auto search = chooseDisparitySearch(*rect, params);
+  if (!search) return std::unexpected(search.error());
+  applyDisparityOffset(*rect, search->offset);
+
   RangeStage s;
   s.calib_ = calib;
   s.params_ = params;
+  s.rect_ = *rect;
+  s.search_ = *search;
+  s.geometry_.fx = rect->P1Low(0, 0);
+  s.geometry_.fy = rect->P1Low(1, 1);
+  s.geometry_.cx = rect->P1Low(0, 2);
+  s.geometry_.cy = rect->P1Low(1, 2);
+  s.geometry_.baselineMm = rect->baselineMm;
+  s.geometry_.rectToRaw = rect->R1.t();
+
+  const cv::Size raw = rect->rawSize, low = rect->lowSize;
+  try {
+    RectifyMaps maps = buildRectifyMaps(calib, *rect, params.downsample, CV_16SC2);
+    s.mapL1_ = maps.left1, s.mapL2_ = maps.left2, s.mapR1_ = maps.right1, s.mapR2_ = maps.right2;
+    const cv::Size step = params.downsample == Downsample::kRemapThenArea ? raw : low;
+    s.stepL_.create(step, CV_8UC1);
+    s.stepR_.create(step, CV_8UC1);
+    s.matcher_ = makeMatcher(params, *search);
+  } catch (const cv::Exception& e) {
+    return fail(Errc::kCalibration, std::string("cannot build the rectification maps: ") + e.what());
+  }
+  s.left8_.create(raw, CV_8UC1);
+  s.right8_.create(raw, CV_8UC1);
+  for (cv::Mat* m : {&s.rectL_, &s.rectR_, &s.flipL_, &s.flipR_}) m->create(low, CV_8UC1);
+  for (cv::Mat* m : {&s.disp16_, &s.dispRightFlipped16_, &s.dispRight16_}) m->create(low, CV_16SC1);
   return s;
 }
 
-Expected<void> RangeStage::compute(const cv::Mat&, const cv::Mat&, RangeImage&) {
-  return fail(Errc::kInternal, "range stage not built yet");
+Expected<void> RangeStage::check(const cv::Mat& left, const cv::Mat& right) const {
+  for (const auto* im : {&left, &right}) {
+    const char* name = im == &left ? "left" : "right";
+    if (im->empty()) return fail(Errc::kInvalidArgument, std::string(name) + " image is empty");
+    if (im->size() != rect_.rawSize)
+      return fail(Errc::kCalibration, std::string(name) + " image is " + sizeText(im->size()) +
+                                          ", the calibration is for " + sizeText(rect_.rawSize));
+    if (im->channels() != 1 || (im->depth() != CV_8U && im->depth() != CV_16U))
+      return fail(Errc::kInvalidArgument, std::string(name) + " image must be mono 8- or 16-bit");
+  }
+  if (left.depth() != right.depth()) return fail(Errc::kInvalidArgument, "left and right images differ in bit depth");
+  return {};
+}
+
+void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
+  const cv::Size low = rect_.lowSize;
+  switch (params_.downsample) {
+    case Downsample::kRemapLowRes:
+      cv::remap(left8, rectL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::remap(right8, rectR_, mapR1_, mapR2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      break;
+    case Downsample::kRemapThenArea:
+      cv::remap(left8, stepL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::remap(right8, stepR_, mapR1_, mapR2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::resize(stepL_, rectL_, low, 0, 0, cv::INTER_AREA);
+      cv::resize(stepR_, rectR_, low, 0, 0, cv::INTER_AREA);
+      break;
+    case Downsample::kAreaThenRemap:
+      cv::resize(left8, stepL_, low, 0, 0, cv::INTER_AREA);
+      cv::resize(right8, stepR_, low, 0, 0, cv::INTER_AREA);
+      cv::remap(stepL_, rectL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::remap(stepR_, rectR_, mapR1_, mapR2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      break;
+  }
+}
+
+void RangeStage::match() {
+  matcher_->compute(rectL_, rectR_, disp16_);
+  if (!params_.leftRightCheck) return;
+  // The right image's disparities: the same matcher on the mirrored pair (mirrored right as
+  // the left image) sees the same disparity range.
+  cv::flip(rectL_, flipL_, 1);
+  cv::flip(rectR_, flipR_, 1);
+  matcher_->compute(flipR_, flipL_, dispRightFlipped16_);
+  cv::flip(dispRightFlipped16_, dispRight16_, 1);
+}
+
+Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, RangeImage& out) {
+  if (auto ok = check(left, right); !ok) return ok;
+  int64_t t0 = cv::getTickCount();
+  const cv::Mat* l = &left;
+  const cv::Mat* r = &right;
+  if (left.depth() == CV_16U) {
+    double maxL = 0, maxR = 0;
+    cv::minMaxLoc(left, nullptr, &maxL);
+    cv::minMaxLoc(right, nullptr, &maxR);
+    const double full = std::max({maxL, maxR, 1.0});
+    toEightBit(left, full, left8_);
+    toEightBit(right, full, right8_);
+    l = &left8_;
+    r = &right8_;
+  }
+  rectify(*l, *r);
+  timings_.rectify = msSince(t0);
+
+  t0 = cv::getTickCount();
+  match();
+  timings_.match = msSince(t0);
+
+  t0 = cv::getTickCount();
+  const int invalid16 = (search_.minDisparity - 1) * 16;
+  if (params_.leftRightCheck) {
+    // The mirrored match leaves its first numDisparities-1+min columns (plus half a block)
+    // blind: the right image's last columns.
+    const int blind = std::max(search_.numDisparities - 1 + search_.minDisparity, 0) + params_.blockSize / 2 + 1;
+    leftRightCheck(disp16_, dispRight16_, params_.leftRightMaxDiff * 16, invalid16, rect_.lowSize.width - blind);
+  }
+  if (params_.speckleWindow > 0)
+    cv::filterSpeckles(disp16_, invalid16, params_.speckleWindow, static_cast<int>(params_.speckleRange * 16),
+                       speckleBuf_);
+  out.disparity.create(rect_.lowSize, CV_32FC1);
+  const size_t valid =
+      disparityToFloat(disp16_, search_.minDisparity * 16, static_cast<float>(search_.offset), out.disparity);
+  timings_.filter = msSince(t0);
+
+  t0 = cv::getTickCount();
+  out.points.create(rect_.lowSize, CV_32FC3);
+  disparityToPoints(out.disparity, geometry_, out.points);
+  out.scale = rect_.scale;
+  out.R1 = rect_.R1;
+  out.P1 = rect_.P1;
+  out.P1Low = rect_.P1Low;
+  out.baselineMm = rect_.baselineMm;
+  out.disparityOffset = search_.offset;
+  out.validRatio = static_cast<double>(valid) / static_cast<double>(rect_.lowSize.area());
+  timings_.points = msSince(t0);
+  return {};
 }
 
 }  // namespace pv
