@@ -15,6 +15,16 @@ DaemonConfig parseDaemonConfig(const MapReader& m) {
   if (auto p = m.optionalPath("snapshot_dir")) d.snapshotDir = *p;
   d.snapshotMaxCount = m.integer("snapshot_max_count", d.snapshotMaxCount, 1, 1000000);
   d.snapshotMaxMb = m.integer("snapshot_max_mb", d.snapshotMaxMb, 1, 10000000);
+  d.tcpAddress = m.string("tcp_address", d.tcpAddress);
+  d.urPort = m.integer("ur_port", d.urPort, -1, 65535);
+  d.maxClients = m.integer("max_clients", d.maxClients, 1, 1000);
+  d.getTimeoutMs = m.integer("get_timeout_ms", d.getTimeoutMs, 0, 600000);
+  d.modbusAddress = m.string("modbus_address", d.modbusAddress);
+  d.modbusMaxClients = m.integer("modbus_max_clients", d.modbusMaxClients, 1, 64);
+  d.modbusIndicationTimeoutMs =
+      m.integer("modbus_indication_timeout_ms", d.modbusIndicationTimeoutMs, 10, 60000);
+  d.plcResultTimeoutMs = m.integer("plc_result_timeout_ms", d.plcResultTimeoutMs, 0, 600000);
+  d.httpAddress = m.string("http_address", d.httpAddress);
   m.finish();
   return d;
 }

@@ -19,6 +19,16 @@ struct DaemonConfig {
   std::filesystem::path snapshotDir;      // empty = <state dir>/snapshots
   int snapshotMaxCount = 200;
   int snapshotMaxMb = 2048;
+  // Servers (daemon/servers, docs/protocols.md).
+  std::string tcpAddress = "0.0.0.0";     // numeric IPv4/IPv6 listen address; "::" dual stack
+  int urPort = -1;                        // robot listener in UR mode; -1 none, 0 any free port
+  int maxClients = 64;                    // robot connections served at once
+  int getTimeoutMs = 5000;                // GET / GET_ALL without a timeout argument
+  std::string modbusAddress = "0.0.0.0";
+  int modbusMaxClients = 8;
+  int modbusIndicationTimeoutMs = 1000;   // a started Modbus frame must complete within this
+  int plcResultTimeoutMs = 10000;         // TRIGGER / NEXT wait for the result at most this
+  std::string httpAddress = "0.0.0.0";
 };
 
 DaemonConfig parseDaemonConfig(const MapReader& m);

@@ -1,1 +1,2 @@
-# Unit tests of daemon.
+# Unit tests of the daemon's protocol codecs and servers (real sockets on 127.0.0.1).
+pv_add_test(test_robot_codec SOURCES test_robot_codec.cpp DEPS pv_servers)

@@ -1,1 +1,0 @@
-// Robot TCP, PLC Modbus and HTTP servers.
