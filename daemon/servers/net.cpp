@@ -157,6 +157,21 @@ bool AllowList::allows(const sockaddr_storage& peer) const {
   return false;
 }
 
+bool AllowList::allows(const std::string& numericAddress) const {
+  if (entries_.empty()) return true;
+  sockaddr_storage ss{};
+  auto* v4 = reinterpret_cast<sockaddr_in*>(&ss);
+  auto* v6 = reinterpret_cast<sockaddr_in6*>(&ss);
+  if (inet_pton(AF_INET, numericAddress.c_str(), &v4->sin_addr) == 1) {
+    ss.ss_family = AF_INET;
+  } else if (inet_pton(AF_INET6, numericAddress.c_str(), &v6->sin6_addr) == 1) {
+    ss.ss_family = AF_INET6;
+  } else {
+    return false;
+  }
+  return allows(ss);
+}
+
 bool setNonBlocking(int fd, bool on) {
   const int flags = ::fcntl(fd, F_GETFL, 0);
   if (flags < 0) return false;

@@ -52,6 +52,7 @@ class AllowList {
   // Errors: kConfig naming the entry that is neither an address nor a CIDR block.
   static Expected<AllowList> parse(const std::vector<std::string>& entries);
   bool allows(const sockaddr_storage& peer) const;
+  bool allows(const std::string& numericAddress) const;  // false if it is not an address
   bool empty() const { return entries_.empty(); }
 
  private:

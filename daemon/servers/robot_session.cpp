@@ -1,12 +1,9 @@
 #include "daemon/servers/robot_session.h"
 
-#include <algorithm>
+#include "daemon/servers/wait_sliced.h"
 
 namespace pv {
 namespace {
-
-// A waiting GET re-checks the stop flag this often; the cell's own wait does the blocking.
-constexpr std::chrono::milliseconds kWaitSlice{100};
 
 void count(std::atomic<std::uint64_t>& c) { c.fetch_add(1, std::memory_order_relaxed); }
 
@@ -41,23 +38,6 @@ std::string RobotSession::error(const ProtocolError& e, RobotCommand c, const Re
   return formatError(e, c, style);
 }
 
-// Calls call(slice) until it returns anything but TIMEOUT, the timeout is spent, or the
-// server stops. The cell's call does not consume anything when it times out, so repeating it
-// is the same as one long wait.
-template <class Call>
-auto RobotSession::waitSliced(std::chrono::milliseconds timeout, Call&& call)
-    -> decltype(call(timeout)) {
-  using Clock = std::chrono::steady_clock;
-  const auto deadline = Clock::now() + timeout;
-  for (;;) {
-    const auto left =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    auto r = call(std::clamp(left, std::chrono::milliseconds(0), kWaitSlice));
-    if (r || r.error().code != Errc::kTimeout || left <= kWaitSlice) return r;
-    if (stopping_ && stopping_()) return r;  // caller turns this into SHUTTING_DOWN
-  }
-}
-
 std::string RobotSession::execute(const RobotRequest& req, const ReplyStyle& style) {
   const auto fromCell = [&](const Error& e) { return error(toProtocolError(e), req.command, style); };
   const auto stoppedWhileWaiting = [&](const Error& e) {
@@ -75,12 +55,12 @@ std::string RobotSession::execute(const RobotRequest& req, const ReplyStyle& sty
       return r ? formatTriggered(*r, style) : fromCell(r.error());
     }
     case RobotCommand::kGet: {
-      auto r = waitSliced(timeout, [&](std::chrono::milliseconds t) { return cell_.next(t); });
+      auto r = waitSliced(timeout, stopping_, [&](std::chrono::milliseconds t) { return cell_.next(t); });
       return r ? formatNext(*r, style) : stoppedWhileWaiting(r.error());
     }
     case RobotCommand::kGetAll: {
       auto r =
-          waitSliced(timeout, [&](std::chrono::milliseconds t) { return cell_.allObjects(t); });
+          waitSliced(timeout, stopping_, [&](std::chrono::milliseconds t) { return cell_.allObjects(t); });
       return r ? formatAll(*r, style) : stoppedWhileWaiting(r.error());
     }
     case RobotCommand::kStatus:

@@ -44,8 +44,6 @@ class RobotSession {
  private:
   std::string execute(const RobotRequest& req, const ReplyStyle& style);
   std::string error(const ProtocolError& e, RobotCommand c, const ReplyStyle& style);
-  template <class Call>
-  auto waitSliced(std::chrono::milliseconds timeout, Call&& call) -> decltype(call(timeout));
 
   CellService& cell_;
   RobotSessionOptions options_;
