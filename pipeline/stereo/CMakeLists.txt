@@ -1,3 +1,3 @@
 pv_add_library(pv_stereo
-  SOURCES range.cpp rectify.cpp disparity_kernels.cpp pfm.cpp
+  SOURCES range.cpp matcher.cpp rectify.cpp disparity_kernels.cpp pfm.cpp
   DEPS pv_config pv_common ${OpenCV_LIBS})

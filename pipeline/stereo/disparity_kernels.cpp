@@ -41,7 +41,7 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
     for (int x = 0; x < left16.cols; ++x) {
       const short d = left16.at<short>(y, x);
       if (d == invalid16) continue;
-      const int xr = static_cast<int>(std::floor(x - d / 16.0 + 0.5));
+      const int xr = x - static_cast<int>(std::floor(d / 16.0 + 0.5));
       bool ok = xr >= 0 && xr < left16.cols;
       if (ok && xr >= rightKnownEnd) continue;
       if (ok) {

@@ -15,7 +15,7 @@ namespace pv {
 void toEightBit(const cv::Mat& src, double fullScale, cv::Mat& dst);
 
 // Left-right consistency: a left disparity d at (x, y) survives when the right disparity at
-// (x - d, y) differs from d by at most maxDiff16 (1/16 px); otherwise it becomes invalid16.
+// (x - round(d), y) (halves up) differs from d by at most maxDiff16 (1/16 px); otherwise it becomes invalid16.
 // Both CV_16SC1 of the same size, right disparities indexed by right-image pixels. Right
 // pixels at x >= rightKnownEnd had no disparity computed (the matcher's blind band of the
 // right view): a left disparity landing there is kept.

@@ -12,25 +12,6 @@ std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::t
 
 double msSince(int64_t t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
 
-cv::Ptr<cv::StereoMatcher> makeMatcher(const RangeParams& p, const DisparitySearch& s) {
-  // Speckle filtering and the left-right check run outside the matcher (filterSpeckles,
-  // leftRightCheck) so that both matchers get exactly the same post-processing.
-  if (p.matcher == StereoMatcherKind::kSemiGlobal) {
-    const int area = p.blockSize * p.blockSize;
-    auto m = cv::StereoSGBM::create(s.minDisparity, s.numDisparities, p.blockSize, 8 * area, 32 * area, -1, 31,
-                                    p.uniquenessRatio, 0, 0, cv::StereoSGBM::MODE_SGBM);
-    return m;
-  }
-  auto m = cv::StereoBM::create(s.numDisparities, p.blockSize);
-  m->setMinDisparity(s.minDisparity);
-  m->setUniquenessRatio(p.uniquenessRatio);
-  m->setSpeckleWindowSize(0);
-  m->setDisp12MaxDiff(-1);
-  m->setTextureThreshold(10);
-  m->setPreFilterCap(31);
-  return m;
-}
-
 }  // namespace
 
 Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const RangeParams& params) {
@@ -59,14 +40,15 @@ Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const Ra
     const cv::Size step = params.downsample == Downsample::kRemapThenArea ? raw : low;
     s.stepL_.create(step, CV_8UC1);
     s.stepR_.create(step, CV_8UC1);
-    s.matcher_ = makeMatcher(params, *search);
   } catch (const cv::Exception& e) {
     return fail(Errc::kCalibration, std::string("cannot build the rectification maps: ") + e.what());
   }
   s.left8_.create(raw, CV_8UC1);
   s.right8_.create(raw, CV_8UC1);
-  for (cv::Mat* m : {&s.rectL_, &s.rectR_, &s.flipL_, &s.flipR_}) m->create(low, CV_8UC1);
-  for (cv::Mat* m : {&s.disp16_, &s.dispRightFlipped16_, &s.dispRight16_}) m->create(low, CV_16SC1);
+  for (cv::Mat* m : {&s.rectL_, &s.rectR_}) m->create(low, CV_8UC1);
+  auto matcher = RectifiedMatcher::create(params, *search, low);
+  if (!matcher) return std::unexpected(matcher.error());
+  s.matcher_.emplace(std::move(*matcher));
   return s;
 }
 
@@ -106,17 +88,6 @@ void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
   }
 }
 
-void RangeStage::match() {
-  matcher_->compute(rectL_, rectR_, disp16_);
-  if (!params_.leftRightCheck) return;
-  // The right image's disparities: the same matcher on the mirrored pair (mirrored right as
-  // the left image) sees the same disparity range.
-  cv::flip(rectL_, flipL_, 1);
-  cv::flip(rectR_, flipR_, 1);
-  matcher_->compute(flipR_, flipL_, dispRightFlipped16_);
-  cv::flip(dispRightFlipped16_, dispRight16_, 1);
-}
-
 Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, RangeImage& out) {
   if (auto ok = check(left, right); !ok) return ok;
   int64_t t0 = cv::getTickCount();
@@ -135,25 +106,7 @@ Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, Ra
   rectify(*l, *r);
   timings_.rectify = msSince(t0);
 
-  t0 = cv::getTickCount();
-  match();
-  timings_.match = msSince(t0);
-
-  t0 = cv::getTickCount();
-  const int invalid16 = (search_.minDisparity - 1) * 16;
-  if (params_.leftRightCheck) {
-    // The mirrored match leaves its first numDisparities-1+min columns (plus half a block)
-    // blind: the right image's last columns.
-    const int blind = std::max(search_.numDisparities - 1 + search_.minDisparity, 0) + params_.blockSize / 2 + 1;
-    leftRightCheck(disp16_, dispRight16_, params_.leftRightMaxDiff * 16, invalid16, rect_.lowSize.width - blind);
-  }
-  if (params_.speckleWindow > 0)
-    cv::filterSpeckles(disp16_, invalid16, params_.speckleWindow, static_cast<int>(params_.speckleRange * 16),
-                       speckleBuf_);
-  out.disparity.create(rect_.lowSize, CV_32FC1);
-  const size_t valid =
-      disparityToFloat(disp16_, search_.minDisparity * 16, static_cast<float>(search_.offset), out.disparity);
-  timings_.filter = msSince(t0);
+  const size_t valid = matcher_->compute(rectL_, rectR_, out.disparity, &timings_.match, &timings_.filter);
 
   t0 = cv::getTickCount();
   out.points.create(rect_.lowSize, CV_32FC3);

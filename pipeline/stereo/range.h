@@ -3,13 +3,15 @@
 // the random-dot pair at low resolution, left-right check, speckle filtering, 3-D points.
 // docs/range.md explains the choices (matcher, downsampling, rectified field) with figures.
 
-#include <opencv2/calib3d.hpp>
+#include <optional>
+
 #include <opencv2/core.hpp>
 
 #include "common/error.h"
 #include "config/calibration.h"
 #include "config/range_params.h"
 #include "pipeline/stereo/disparity_kernels.h"
+#include "pipeline/stereo/matcher.h"
 #include "pipeline/stereo/rectify.h"
 
 namespace pv {
@@ -69,19 +71,17 @@ class RangeStage {
   RangeStage() = default;
   Expected<void> check(const cv::Mat& left, const cv::Mat& right) const;
   void rectify(const cv::Mat& left8, const cv::Mat& right8);
-  void match();
 
   RangeParams params_;
   StereoCalibration calib_;
   Rectification rect_;
   DisparitySearch search_;
   PointsGeometry geometry_;
-  cv::Ptr<cv::StereoMatcher> matcher_;
+  std::optional<RectifiedMatcher> matcher_;
   cv::Mat mapL1_, mapL2_, mapR1_, mapR2_;  // fixed-point maps onto the grid the mode samples
   cv::Mat left8_, right8_;                 // 16-bit input brought to 8 bit
   cv::Mat stepL_, stepR_;                  // intermediate: raw at low res, or rectified at full res
   cv::Mat rectL_, rectR_;
-  cv::Mat flipL_, flipR_, disp16_, dispRightFlipped16_, dispRight16_, speckleBuf_;
   RangeTimings timings_;
 };
 

@@ -1,0 +1,93 @@
+#include "pipeline/stereo/matcher.h"
+
+#include <algorithm>
+#include <string>
+
+#include "pipeline/stereo/disparity_kernels.h"
+
+namespace pv {
+namespace {
+
+double msSince(int64_t t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
+
+cv::Ptr<cv::StereoMatcher> makeMatcher(const RangeParams& p, const DisparitySearch& s) {
+  // Speckle filtering and the left-right check run outside the matcher (filterSpeckles,
+  // leftRightCheck) so that both matchers get exactly the same post-processing.
+  if (p.matcher == StereoMatcherKind::kSemiGlobal) {
+    const int area = p.blockSize * p.blockSize;
+    return cv::StereoSGBM::create(s.minDisparity, s.numDisparities, p.blockSize, 8 * area, 32 * area, -1, 31,
+                                  p.uniquenessRatio, 0, 0, cv::StereoSGBM::MODE_SGBM);
+  }
+  auto m = cv::StereoBM::create(s.numDisparities, p.blockSize);
+  m->setMinDisparity(s.minDisparity);
+  m->setUniquenessRatio(p.uniquenessRatio);
+  m->setSpeckleWindowSize(0);
+  m->setDisp12MaxDiff(-1);
+  m->setTextureThreshold(10);
+  m->setPreFilterCap(31);
+  return m;
+}
+
+}  // namespace
+
+Expected<RectifiedMatcher> RectifiedMatcher::create(const RangeParams& params, const DisparitySearch& search,
+                                                    cv::Size size) {
+  if (search.numDisparities <= 0 || search.numDisparities % 16 != 0)
+    return fail(Errc::kConfig, "number of disparities must be a positive multiple of 16, is " +
+                                   std::to_string(search.numDisparities));
+  if (search.numDisparities + std::max(search.minDisparity, 0) + params.blockSize >= size.width)
+    return fail(Errc::kConfig, "the disparity search (" + std::to_string(search.numDisparities) +
+                                   " px from " + std::to_string(search.minDisparity) +
+                                   ") does not fit an image " + std::to_string(size.width) + " px wide");
+  if (params.blockSize % 2 == 0 || params.blockSize < (params.matcher == StereoMatcherKind::kBlock ? 5 : 1) ||
+      params.blockSize > 51 || params.blockSize >= std::min(size.width, size.height))
+    return fail(Errc::kConfig, "block size " + std::to_string(params.blockSize) +
+                                   " must be odd, 5..51 for bm (1..51 for sgbm) and smaller than the image");
+  RectifiedMatcher m;
+  m.params_ = params;
+  m.search_ = search;
+  m.size_ = size;
+  try {
+    m.matcher_ = makeMatcher(params, search);
+  } catch (const cv::Exception& e) {
+    return fail(Errc::kConfig, std::string("cannot create the stereo matcher: ") + e.what());
+  }
+  for (cv::Mat* b : {&m.flipL_, &m.flipR_}) b->create(size, CV_8UC1);
+  for (cv::Mat* b : {&m.disp16_, &m.dispRightFlipped16_, &m.dispRight16_}) b->create(size, CV_16SC1);
+  return m;
+}
+
+size_t RectifiedMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity, double* matchMs,
+                                 double* filterMs) {
+  CV_Assert(left.size() == size_ && right.size() == size_ && left.type() == CV_8UC1 && right.type() == CV_8UC1);
+  int64_t t0 = cv::getTickCount();
+  matcher_->compute(left, right, disp16_);
+  if (params_.leftRightCheck) {
+    // The right view's disparities: the same matcher on the mirrored pair (the mirrored
+    // right image as the left one) searches the same range.
+    cv::flip(left, flipL_, 1);
+    cv::flip(right, flipR_, 1);
+    matcher_->compute(flipR_, flipL_, dispRightFlipped16_);
+    cv::flip(dispRightFlipped16_, dispRight16_, 1);
+  }
+  if (matchMs) *matchMs = msSince(t0);
+
+  t0 = cv::getTickCount();
+  const int invalid16 = (search_.minDisparity - 1) * 16;
+  if (params_.leftRightCheck) {
+    // The mirrored match is blind in its first numDisparities-1+min columns plus half a
+    // block: the right image's last columns, where a left match cannot be checked.
+    const int blind = std::max(search_.numDisparities - 1 + search_.minDisparity, 0) + params_.blockSize / 2 + 1;
+    leftRightCheck(disp16_, dispRight16_, params_.leftRightMaxDiff * 16, invalid16, size_.width - blind);
+  }
+  if (params_.speckleWindow > 0)
+    cv::filterSpeckles(disp16_, invalid16, params_.speckleWindow, static_cast<int>(params_.speckleRange * 16),
+                       speckleBuf_);
+  disparity.create(size_, CV_32FC1);
+  const size_t valid =
+      disparityToFloat(disp16_, search_.minDisparity * 16, static_cast<float>(search_.offset), disparity);
+  if (filterMs) *filterMs = msSince(t0);
+  return valid;
+}
+
+}  // namespace pv
