@@ -69,6 +69,16 @@ size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::
   return valid;
 }
 
+size_t countFinite(const cv::Mat& f32) {
+  CV_Assert(f32.type() == CV_32FC1);
+  size_t n = 0;
+  for (int y = 0; y < f32.rows; ++y) {
+    const float* p = f32.ptr<float>(y);
+    for (int x = 0; x < f32.cols; ++x) n += !std::isnan(p[x]);
+  }
+  return n;
+}
+
 void disparityToPoints(const cv::Mat& disp, const PointsGeometry& g, cv::Mat& points) {
   CV_Assert(disp.type() == CV_32FC1 && points.type() == CV_32FC3 && points.size() == disp.size());
   const float nan = std::numeric_limits<float>::quiet_NaN();

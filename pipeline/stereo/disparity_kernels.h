@@ -27,6 +27,9 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
 // matcher's own marks) become NaN. dst: CV_32FC1 of src's size. Returns the valid count.
 size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::Mat& dst);
 
+// Number of non-NaN entries of a CV_32FC1 image.
+size_t countFinite(const cv::Mat& f32);
+
 // Rectified-grid geometry of the points kernel: P = the grid's projection (P1Low), baseline
 // in mm, R1 the rectified <- raw rotation. A cell (u, v) with disparity d has the rectified
 // point Z = f * B / d, X = (u - cx) Z / f, Y = (v - cy) Z / fy, reported as R1^T (X, Y, Z).

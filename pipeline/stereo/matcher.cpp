@@ -77,7 +77,7 @@ size_t RectifiedMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::
   if (params_.leftRightCheck) {
     // The mirrored match is blind in its first numDisparities-1+min columns plus half a
     // block: the right image's last columns, where a left match cannot be checked.
-    const int blind = std::max(search_.numDisparities - 1 + search_.minDisparity, 0) + params_.blockSize / 2 + 1;
+    const int blind = paddingFor(search_, params_.blockSize);
     leftRightCheck(disp16_, dispRight16_, params_.leftRightMaxDiff * 16, invalid16, size_.width - blind);
   }
   if (params_.speckleWindow > 0)

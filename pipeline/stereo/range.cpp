@@ -20,12 +20,14 @@ Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const Ra
   auto search = chooseDisparitySearch(*rect, params);
   if (!search) return std::unexpected(search.error());
   applyDisparityOffset(*rect, search->offset);
+  rect->padLeft = paddingFor(*search, params.blockSize);
 
   RangeStage s;
   s.calib_ = calib;
   s.params_ = params;
   s.rect_ = *rect;
   s.search_ = *search;
+  s.roi_ = cv::Rect(rect->padLeft, 0, rect->lowSize.width, rect->lowSize.height);
   s.geometry_.fx = rect->P1Low(0, 0);
   s.geometry_.fy = rect->P1Low(1, 1);
   s.geometry_.cx = rect->P1Low(0, 2);
@@ -33,20 +35,22 @@ Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const Ra
   s.geometry_.baselineMm = rect->baselineMm;
   s.geometry_.rectToRaw = rect->R1.t();
 
-  const cv::Size raw = rect->rawSize, low = rect->lowSize;
+  const cv::Size low = rect->lowSize, grid = matchGrid(*rect).size;
   try {
     RectifyMaps maps = buildRectifyMaps(calib, *rect, params.downsample, CV_16SC2);
     s.mapL1_ = maps.left1, s.mapL2_ = maps.left2, s.mapR1_ = maps.right1, s.mapR2_ = maps.right2;
-    const cv::Size step = params.downsample == Downsample::kRemapThenArea ? raw : low;
+    const cv::Size step =
+        params.downsample == Downsample::kRemapThenArea ? mapTarget(*rect, params.downsample).size : low;
     s.stepL_.create(step, CV_8UC1);
     s.stepR_.create(step, CV_8UC1);
   } catch (const cv::Exception& e) {
     return fail(Errc::kCalibration, std::string("cannot build the rectification maps: ") + e.what());
   }
-  s.left8_.create(raw, CV_8UC1);
-  s.right8_.create(raw, CV_8UC1);
-  for (cv::Mat* m : {&s.rectL_, &s.rectR_}) m->create(low, CV_8UC1);
-  auto matcher = RectifiedMatcher::create(params, *search, low);
+  s.left8_.create(rect->rawSize, CV_8UC1);
+  s.right8_.create(rect->rawSize, CV_8UC1);
+  for (cv::Mat* m : {&s.rectL_, &s.rectR_}) m->create(grid, CV_8UC1);
+  s.dispGrid_.create(grid, CV_32FC1);
+  auto matcher = RectifiedMatcher::create(params, *search, grid);
   if (!matcher) return std::unexpected(matcher.error());
   s.matcher_.emplace(std::move(*matcher));
   return s;
@@ -67,7 +71,7 @@ Expected<void> RangeStage::check(const cv::Mat& left, const cv::Mat& right) cons
 }
 
 void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
-  const cv::Size low = rect_.lowSize;
+  const cv::Size low = rect_.lowSize, grid = rectL_.size();
   switch (params_.downsample) {
     case Downsample::kRemapLowRes:
       cv::remap(left8, rectL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
@@ -76,8 +80,8 @@ void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
     case Downsample::kRemapThenArea:
       cv::remap(left8, stepL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
       cv::remap(right8, stepR_, mapR1_, mapR2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      cv::resize(stepL_, rectL_, low, 0, 0, cv::INTER_AREA);
-      cv::resize(stepR_, rectR_, low, 0, 0, cv::INTER_AREA);
+      cv::resize(stepL_, rectL_, grid, 0, 0, cv::INTER_AREA);
+      cv::resize(stepR_, rectR_, grid, 0, 0, cv::INTER_AREA);
       break;
     case Downsample::kAreaThenRemap:
       cv::resize(left8, stepL_, low, 0, 0, cv::INTER_AREA);
@@ -106,7 +110,10 @@ Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, Ra
   rectify(*l, *r);
   timings_.rectify = msSince(t0);
 
-  const size_t valid = matcher_->compute(rectL_, rectR_, out.disparity, &timings_.match, &timings_.filter);
+  matcher_->compute(rectL_, rectR_, dispGrid_, &timings_.match, &timings_.filter);
+  out.disparity.create(rect_.lowSize, CV_32FC1);
+  dispGrid_(roi_).copyTo(out.disparity);
+  const size_t valid = countFinite(out.disparity);
 
   t0 = cv::getTickCount();
   out.points.create(rect_.lowSize, CV_32FC3);

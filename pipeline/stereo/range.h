@@ -63,9 +63,10 @@ class RangeStage {
   const Rectification& rectification() const { return rect_; }
   const DisparitySearch& search() const { return search_; }
   const RangeTimings& lastTimings() const { return timings_; }
-  // The low-resolution rectified pair of the last compute() (8 bit), for tools and tests.
-  const cv::Mat& rectifiedLeft() const { return rectL_; }
-  const cv::Mat& rectifiedRight() const { return rectR_; }
+  // The low-resolution rectified pair of the last compute() (8 bit, views of the range
+  // image's grid; the right one shifted by the disparity offset), for tools and tests.
+  cv::Mat rectifiedLeft() const { return rectL_(roi_); }
+  cv::Mat rectifiedRight() const { return rectR_(roi_); }
 
  private:
   RangeStage() = default;
@@ -81,7 +82,9 @@ class RangeStage {
   cv::Mat mapL1_, mapL2_, mapR1_, mapR2_;  // fixed-point maps onto the grid the mode samples
   cv::Mat left8_, right8_;                 // 16-bit input brought to 8 bit
   cv::Mat stepL_, stepR_;                  // intermediate: raw at low res, or rectified at full res
-  cv::Mat rectL_, rectR_;
+  cv::Mat rectL_, rectR_;                  // padded matching grid (Rectification::padLeft)
+  cv::Mat dispGrid_;
+  cv::Rect roi_;                           // the range image inside the padded grid
   RangeTimings timings_;
 };
 

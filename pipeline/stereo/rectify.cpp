@@ -99,18 +99,48 @@ Expected<DisparitySearch> chooseDisparitySearch(const Rectification& rect, const
   }
   if (n <= 0 || n % 16 != 0)
     return fail(Errc::kConfig, "range: num_disparities must be a positive multiple of 16, is " + std::to_string(n));
-  if (n >= rect.lowSize.width)
+  if (n >= rect.lowSize.width / 2)
     return fail(Errc::kConfig, "range: the disparity search (" + std::to_string(n) +
                                    " px) does not fit the grid width " + std::to_string(rect.lowSize.width) +
                                    "; narrow depth_near_mm..depth_far_mm or num_disparities");
   DisparitySearch s;
-  // The far end of the range (the floor, the widest area) lines up across the grids; the
-  // matcher's blind band of n - 1 columns then lies at the left edge of the grid, where a
-  // horizontal rig's right camera sees least of the left field anyway.
+  // The far end of the range (the floor) lines up across the grids and the matcher searches
+  // from zero; its blind first columns are covered by the padding (padLeft).
   s.offset = lo;
   s.minDisparity = 0;
   s.numDisparities = n;
   return s;
+}
+
+namespace {
+
+cv::Matx34d shiftX(cv::Matx34d P, double dx) {
+  // x' = x + dx for every projected point: add dx times the third row to the first.
+  for (int c = 0; c < 4; ++c) P(0, c) += dx * P(2, c);
+  return P;
+}
+
+}  // namespace
+
+MapTarget mapTarget(const Rectification& rect, Downsample mode) {
+  MapTarget t;
+  if (mode == Downsample::kRemapThenArea) {
+    const double padFull = rect.padLeft * rect.scale;
+    t.size = cv::Size(rect.rawSize.width + static_cast<int>(std::lround(padFull)), rect.rawSize.height);
+    t.P1 = shiftX(rect.P1, padFull);
+    t.P2 = shiftX(rect.P2, padFull);
+    return t;
+  }
+  t.size = cv::Size(rect.lowSize.width + rect.padLeft, rect.lowSize.height);
+  t.P1 = shiftX(rect.P1Low, rect.padLeft);
+  t.P2 = shiftX(rect.P2Low, rect.padLeft);
+  return t;
+}
+
+MapTarget matchGrid(const Rectification& rect) { return mapTarget(rect, Downsample::kAreaThenRemap); }
+
+int paddingFor(const DisparitySearch& search, int blockSize) {
+  return std::max(search.numDisparities - 1 + search.minDisparity, 0) + blockSize / 2 + 1;
 }
 
 RectifyMaps buildRectifyMaps(const StereoCalibration& calib, const Rectification& rect, Downsample mode,
@@ -121,22 +151,15 @@ RectifyMaps buildRectifyMaps(const StereoCalibration& calib, const Rectification
     const cv::Matx33d newK(P(0, 0), P(0, 1), P(0, 2), P(1, 0), P(1, 1), P(1, 2), P(2, 0), P(2, 1), P(2, 2));
     cv::initUndistortRectifyMap(cv::Mat(K), D, cv::Mat(R), cv::Mat(newK), size, m1type, m1, m2);
   };
-  const cv::Size raw = rect.rawSize, low = rect.lowSize;
-  switch (mode) {
-    case Downsample::kRemapLowRes:
-      one(calib.K1, calib.D1, rect.R1, rect.P1Low, low, m.left1, m.left2);
-      one(calib.K2, calib.D2, rect.R2, rect.P2Low, low, m.right1, m.right2);
-      break;
-    case Downsample::kRemapThenArea:
-      one(calib.K1, calib.D1, rect.R1, rect.P1, raw, m.left1, m.left2);
-      one(calib.K2, calib.D2, rect.R2, rect.P2, raw, m.right1, m.right2);
-      break;
-    case Downsample::kAreaThenRemap:
-      // The raw image resized with INTER_AREA has intrinsics scaled the same way;
-      // distortion is in normalized coordinates and stays as it is.
-      one(scaleIntrinsics(calib.K1, raw, low), calib.D1, rect.R1, rect.P1Low, low, m.left1, m.left2);
-      one(scaleIntrinsics(calib.K2, raw, low), calib.D2, rect.R2, rect.P2Low, low, m.right1, m.right2);
-      break;
+  const MapTarget t = mapTarget(rect, mode);
+  if (mode == Downsample::kAreaThenRemap) {
+    // The raw image resized with INTER_AREA has intrinsics scaled the same way;
+    // distortion is in normalized coordinates and stays as it is.
+    one(scaleIntrinsics(calib.K1, rect.rawSize, rect.lowSize), calib.D1, rect.R1, t.P1, t.size, m.left1, m.left2);
+    one(scaleIntrinsics(calib.K2, rect.rawSize, rect.lowSize), calib.D2, rect.R2, t.P2, t.size, m.right1, m.right2);
+  } else {
+    one(calib.K1, calib.D1, rect.R1, t.P1, t.size, m.left1, m.left2);
+    one(calib.K2, calib.D2, rect.R2, t.P2, t.size, m.right1, m.right2);
   }
   return m;
 }

@@ -27,7 +27,22 @@ struct Rectification {
   // the right grid: the right field that a convergent camera sees beyond the left grid's
   // edge stays inside the grid, and the matcher searches from zero.
   int disparityOffset = 0;
+  // Columns added on the left of both low-res grids for matching: the matcher cannot search
+  // its whole range in its first numDisparities-1 columns, so those columns are placed
+  // outside the left field while the right grid shows what the right camera sees there. The
+  // range image itself is the unpadded lowSize grid.
+  int padLeft = 0;
 };
+
+// The grid a downsampling mode's maps fill: the padded low-res grid, or for kRemapThenArea
+// its full-resolution counterpart, with the left and right projections onto it.
+struct MapTarget {
+  cv::Size size;
+  cv::Matx34d P1, P2;
+};
+MapTarget mapTarget(const Rectification& rect, Downsample mode);
+// The padded low-res grid the matcher works on (= mapTarget of kAreaThenRemap).
+MapTarget matchGrid(const Rectification& rect);
 
 // The matcher's search range on the grid, relative to the offset: true disparities
 // [offset + minDisparity, offset + minDisparity + numDisparities).
@@ -52,10 +67,12 @@ Expected<DisparitySearch> chooseDisparitySearch(const Rectification& rect, const
 
 // Moves the right grids (P2, P2Low) by `offset` low-res pixels (see disparityOffset).
 void applyDisparityOffset(Rectification& rect, int offset);
+// The padding of the search: its blind columns plus half a block.
+int paddingFor(const DisparitySearch& search, int blockSize);
 
-// Maps (cv::remap) from the image a downsampling mode samples onto the grid it fills:
-// kRemapLowRes: raw -> low-res grid; kRemapThenArea: raw -> full-res rectified;
-// kAreaThenRemap: raw resized to lowSize with INTER_AREA -> low-res grid.
+// Maps (cv::remap) from the image a downsampling mode samples onto mapTarget(rect, mode):
+// kRemapLowRes: raw -> padded low-res grid; kRemapThenArea: raw -> padded full-res grid;
+// kAreaThenRemap: raw resized to lowSize with INTER_AREA -> padded low-res grid.
 // m1type: CV_16SC2 (fast, fixed point) or CV_32FC1 (exact, for tests).
 struct RectifyMaps {
   cv::Mat left1, left2, right1, right2;

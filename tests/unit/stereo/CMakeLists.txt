@@ -1,7 +1,7 @@
 # Unit tests of stereo (the range stage, its kernels, PFM files).
-add_library(pv_stereo_synth STATIC synthetic_scene.cpp)
+add_library(pv_stereo_synth STATIC synthetic_scene.cpp top_faces.cpp)
 target_include_directories(pv_stereo_synth PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(pv_stereo_synth PUBLIC pv_config ${OpenCV_LIBS})
+target_link_libraries(pv_stereo_synth PUBLIC pv_stereo pv_scene pv_config ${OpenCV_LIBS})
 
 pv_add_test(test_stereo
   SOURCES test_range_stage.cpp test_kernels.cpp test_pfm.cpp test_rectify.cpp

@@ -73,12 +73,19 @@ TEST(Rectification, MapsLandEachRawProjectionOnItsRectifiedCell) {
   auto rect = computeRectification(c, 320);
   ASSERT_TRUE(rect);
   applyDisparityOffset(*rect, 45);
+  rect->padLeft = 17;
   const auto pts = pointsInView(200);
   const Projected raw = projectRaw(c, pts);
   for (Downsample mode : {Downsample::kAreaThenRemap, Downsample::kRemapLowRes, Downsample::kRemapThenArea}) {
     const RectifyMaps m = buildRectifyMaps(c, *rect, mode, CV_32FC1);
     const bool full = mode == Downsample::kRemapThenArea;
-    const cv::Matx34d P1 = full ? rect->P1 : rect->P1Low, P2 = full ? rect->P2 : rect->P2Low;
+    const MapTarget target = mapTarget(*rect, mode);
+    const cv::Matx34d P1 = target.P1, P2 = target.P2;
+    // The padding moves the grid, not the geometry: the unpadded projection plus padLeft.
+    const cv::Point2d probe = project(rect->P1Low, rect->R1, cv::Vec3d(100, 50, 3000));
+    const cv::Point2d padded = project(matchGrid(*rect).P1, rect->R1, cv::Vec3d(100, 50, 3000));
+    EXPECT_NEAR(padded.x - probe.x, 17, 1e-9);
+    EXPECT_NEAR(padded.y - probe.y, 0, 1e-9);
     // Source pixels of the maps: raw, or raw resized to the grid (area_remap).
     const cv::Size src = mode == Downsample::kAreaThenRemap ? rect->lowSize : rect->rawSize;
     const double sx = static_cast<double>(src.width) / rect->rawSize.width;
@@ -89,8 +96,7 @@ TEST(Rectification, MapsLandEachRawProjectionOnItsRectifiedCell) {
       const cv::Vec3d X(pts[i].x, pts[i].y, pts[i].z);
       const cv::Point2d gl = project(P1, rect->R1, X);
       const cv::Point2d gr = project(P2, rect->R1, X);  // P2 maps rectified-left coordinates
-      const cv::Rect2d grid(1, 1, (full ? rect->rawSize : rect->lowSize).width - 3,
-                            (full ? rect->rawSize : rect->lowSize).height - 3);
+      const cv::Rect2d grid(1, 1, target.size.width - 3, target.size.height - 3);
       const cv::Rect2d image(2, 2, c.imageSize.width - 5, c.imageSize.height - 5);
       if (!grid.contains(gl) || !grid.contains(gr) || !image.contains(raw.left[i]) || !image.contains(raw.right[i]))
         continue;
