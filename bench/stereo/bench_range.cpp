@@ -39,7 +39,8 @@ struct Variant {
 };
 
 struct Summary {
-  double rectify = 0, match = 0, filter = 0, points = 0, total = 0;  // median ms
+  double rectify = 0, match = 0, filter = 0, points = 0, total = 0;  // median CPU ms of the calling thread
+  double wall = 0;                                                    // median wall ms
   double gridValid = 0, faceValid = 0, cellRms = 0, medianAbs = 0, planeAbs = 0, planeMax = 0, within5 = 0;
   double outlierRatio = 0;
   int faces = 0;
@@ -90,7 +91,7 @@ Summary runVariant(const StereoCalibration& calib, const RangeParams& cell, cons
     return s;
   }
   RangeImage r;
-  std::vector<double> tr, tm, tf, tp, tt, gv, planeErrs, rms, medians;
+  std::vector<double> tr, tm, tf, tp, tt, tw, gv, planeErrs, rms, medians;
   double cells = 0, valid = 0, outliers = 0;
   for (const Scene& sc : scenes) {
     for (int rep = 0; rep < 3; ++rep) {  // the first call allocates; time the later ones
@@ -100,13 +101,14 @@ Summary runVariant(const StereoCalibration& calib, const RangeParams& cell, cons
       }
       if (rep == 0) continue;
       const RangeTimings& t = stage->lastTimings();
-      tr.push_back(t.rectify), tm.push_back(t.match), tf.push_back(t.filter), tp.push_back(t.points);
-      tt.push_back(t.total());
+      tr.push_back(t.rectify.cpuMs), tm.push_back(t.match.cpuMs), tf.push_back(t.filter.cpuMs);
+      tp.push_back(t.points.cpuMs), tt.push_back(t.totalCpuMs()), tw.push_back(t.totalWallMs());
     }
     gv.push_back(r.validRatio);
     accumulateFaces(faces::measure(r, calib, sc.truth, models), s, planeErrs, cells, valid, outliers, rms, medians);
   }
   s.rectify = median(tr), s.match = median(tm), s.filter = median(tf), s.points = median(tp), s.total = median(tt);
+  s.wall = median(tw);
   s.gridValid = median(gv);
   s.faceValid = cells > 0 ? valid / cells : 0;
   s.outlierRatio = valid > 0 ? outliers / valid : 0;
@@ -138,21 +140,23 @@ Summary runPeer(const StereoCalibration& calib, const RangeParams& cell, const s
   bm->setSpeckleRange(16);
   cv::Mat Q = (cv::Mat_<double>(4, 4) << 1, 0, 0, -rect->P1(0, 2), 0, 1, 0, -rect->P1(1, 2), 0, 0, 0,
                rect->P1(0, 0), 0, 0, 1 / rect->baselineMm, search->offset / rect->baselineMm);
-  std::vector<double> tr, tm, tp, tt, gv, planeErrs, rms, medians;
+  std::vector<double> tr, tm, tp, tt, tw, gv, planeErrs, rms, medians;
   double cells = 0, valid = 0, outliers = 0;
   cv::Mat rl, rr, d16, df, xyz;
   for (const Scene& sc : scenes) {
-    int64_t t0 = cv::getTickCount();
+    const StepTimer all, rectifyTimer;
     cv::remap(sc.left, rl, maps.left1, maps.left2, cv::INTER_LINEAR);
     cv::remap(sc.right, rr, maps.right1, maps.right2, cv::INTER_LINEAR);
-    const int64_t t1 = cv::getTickCount();
+    const StepTime rt = rectifyTimer.elapsed();
+    const StepTimer matchTimer;
     bm->compute(rl, rr, d16);
-    const int64_t t2 = cv::getTickCount();
+    const StepTime mt = matchTimer.elapsed();
+    const StepTimer pointsTimer;
     d16.convertTo(df, CV_32F, 1.0 / 16);
     cv::reprojectImageTo3D(df, xyz, Q, true, CV_32F);
-    const int64_t t3 = cv::getTickCount();
-    const double f = 1000.0 / cv::getTickFrequency();
-    tr.push_back((t1 - t0) * f), tm.push_back((t2 - t1) * f), tp.push_back((t3 - t2) * f), tt.push_back((t3 - t0) * f);
+    const StepTime pt = pointsTimer.elapsed(), at = all.elapsed();
+    tr.push_back(rt.cpuMs), tm.push_back(mt.cpuMs), tp.push_back(pt.cpuMs), tt.push_back(at.cpuMs);
+    tw.push_back(at.wallMs);
     // The same RangeImage view so the same face measurement applies.
     RangeImage r;
     r.points.create(size, CV_32FC3);
@@ -174,6 +178,7 @@ Summary runPeer(const StereoCalibration& calib, const RangeParams& cell, const s
     accumulateFaces(faces::measure(r, calib, sc.truth, models), s, planeErrs, cells, valid, outliers, rms, medians);
   }
   s.rectify = median(tr), s.match = median(tm), s.points = median(tp), s.total = median(tt);
+  s.wall = median(tw);
   s.gridValid = median(gv);
   s.faceValid = cells > 0 ? valid / cells : 0;
   s.outlierRatio = valid > 0 ? outliers / valid : 0;
@@ -186,9 +191,9 @@ Summary runPeer(const StereoCalibration& calib, const RangeParams& cell, const s
 }
 
 void printRow(const std::string& name, const Summary& s, double peerTotal) {
-  std::printf("| %-28s | %6.2f | %6.2f | %6.2f | %6.2f | %7.2f | %6.1f | %5.3f | %5.3f | %6.2f | %6.2f | %6.2f | %6.2f | %5.3f "
+  std::printf("| %-28s | %6.2f | %6.2f | %6.2f | %6.2f | %7.2f | %7.2f | %6.1f | %5.3f | %5.3f | %6.2f | %6.2f | %6.2f | %6.2f | %5.3f "
               "| %6.4f |\n",
-              name.c_str(), s.rectify, s.match, s.filter, s.points, s.total, peerTotal / std::max(s.total, 1e-9),
+              name.c_str(), s.rectify, s.match, s.filter, s.points, s.total, s.wall, peerTotal / std::max(s.total, 1e-9),
               s.gridValid, s.faceValid, s.cellRms, s.medianAbs, s.planeAbs, s.planeMax, s.within5, s.outlierRatio);
   std::fflush(stdout);
 }
@@ -244,9 +249,11 @@ int main(int argc, char** argv) {
   for (const auto& s : scenes) faceCount += s.truth.size();
   std::printf("%zu scenes, %zu top faces, %dx%d images, OpenCV threads %d\n\n", scenes.size(), faceCount,
               calib.imageSize.width, calib.imageSize.height, cv::getNumThreads());
-  std::printf("| variant                      | rect ms | match ms | filter ms | points ms | total ms | peer/x | grid valid | face valid "
-              "| cell rms mm | |median| mm | |plane| mm | max |plane| | plane<=5mm | outliers |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("CPU ms of the calling thread per step (the whole work when --threads 0), wall ms of the stage, peer/x = "
+              "peer CPU / variant CPU; errors on the top faces (robot z vs truth.json)\n\n");
+  std::printf("| variant | rectify | match | filter | points | total CPU ms | wall ms | peer/x | grid valid | face valid "
+              "| cell rms mm | median |err| mm | plane |err| mm | max plane |err| | faces plane <= 5 mm | outliers |\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   const Summary peer = runPeer(calib, cell, models, scenes);
   printRow("peer: full-res remap+BM21", peer, peer.total);
   std::vector<Variant> variants;

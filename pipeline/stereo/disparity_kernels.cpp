@@ -53,6 +53,22 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
   out.copyTo(left16);
 }
 
+void maskOutsideField(cv::Mat& disp16, const cv::Mat& leftInside, const cv::Mat& rightInside, int invalid16) {
+  CV_Assert(disp16.type() == CV_16SC1 && leftInside.type() == CV_8UC1 && rightInside.type() == CV_8UC1 &&
+            leftInside.size() == disp16.size() && rightInside.size() == disp16.size());
+  const int w = disp16.cols;
+  for (int y = 0; y < disp16.rows; ++y) {
+    short* d = disp16.ptr<short>(y);
+    const uint8_t* l = leftInside.ptr<uint8_t>(y);
+    const uint8_t* r = rightInside.ptr<uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      if (d[x] == invalid16) continue;
+      const int xr = x - ((d[x] + 8) >> 4);
+      if (!l[x] || xr < 0 || xr >= w || !r[xr]) d[x] = static_cast<short>(invalid16);
+    }
+  }
+}
+
 size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::Mat& dst) {
   CV_Assert(src16.type() == CV_16SC1 && dst.type() == CV_32FC1 && dst.size() == src16.size());
   const float nan = std::numeric_limits<float>::quiet_NaN();

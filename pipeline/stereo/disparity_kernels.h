@@ -23,6 +23,12 @@ void leftRightCheck(cv::Mat& left16, const cv::Mat& right16, int maxDiff16, int 
 void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDiff16, int invalid16,
                              int rightKnownEnd);
 
+// Invalidates left disparities whose matching block reaches outside a camera's field:
+// leftInside/rightInside (CV_8UC1, non-zero where the whole block lies inside the field)
+// are tested at (x, y) and at the match (x - round(d), y). Near the border of a field the
+// blocks see the black outside, and the two borders match each other, not the scene.
+void maskOutsideField(cv::Mat& disp16, const cv::Mat& leftInside, const cv::Mat& rightInside, int invalid16);
+
 // Fixed point -> pixels plus `offset`; entries below minValid16 (invalid16 and the
 // matcher's own marks) become NaN. dst: CV_32FC1 of src's size. Returns the valid count.
 size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::Mat& dst);

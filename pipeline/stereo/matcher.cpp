@@ -1,14 +1,22 @@
 #include "pipeline/stereo/matcher.h"
 
+#include <time.h>
+
 #include <algorithm>
 #include <string>
+
+#include <opencv2/imgproc.hpp>
 
 #include "pipeline/stereo/disparity_kernels.h"
 
 namespace pv {
 namespace {
 
-double msSince(int64_t t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
+double threadCpuMs() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 cv::Ptr<cv::StereoMatcher> makeMatcher(const RangeParams& p, const DisparitySearch& s) {
   // Speckle filtering and the left-right check run outside the matcher (filterSpeckles,
@@ -29,6 +37,12 @@ cv::Ptr<cv::StereoMatcher> makeMatcher(const RangeParams& p, const DisparitySear
 }
 
 }  // namespace
+
+StepTimer::StepTimer() : wall0_(cv::getTickCount()), cpu0_(threadCpuMs()) {}
+
+StepTime StepTimer::elapsed() const {
+  return {(cv::getTickCount() - wall0_) * 1000.0 / cv::getTickFrequency(), threadCpuMs() - cpu0_};
+}
 
 Expected<RectifiedMatcher> RectifiedMatcher::create(const RangeParams& params, const DisparitySearch& search,
                                                     cv::Size size) {
@@ -57,10 +71,19 @@ Expected<RectifiedMatcher> RectifiedMatcher::create(const RangeParams& params, c
   return m;
 }
 
-size_t RectifiedMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity, double* matchMs,
-                                 double* filterMs) {
+void RectifiedMatcher::setFields(const cv::Mat& leftField, const cv::Mat& rightField) {
+  CV_Assert(leftField.size() == size_ && rightField.size() == size_ && leftField.type() == CV_8UC1 &&
+            rightField.type() == CV_8UC1);
+  const cv::Mat block = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(params_.blockSize, params_.blockSize));
+  // Outside the image counts as outside the field.
+  cv::erode(leftField, leftInside_, block, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::erode(rightField, rightInside_, block, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+}
+
+size_t RectifiedMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity, StepTime* match,
+                                 StepTime* filter) {
   CV_Assert(left.size() == size_ && right.size() == size_ && left.type() == CV_8UC1 && right.type() == CV_8UC1);
-  int64_t t0 = cv::getTickCount();
+  const StepTimer matchTimer;
   matcher_->compute(left, right, disp16_);
   if (params_.leftRightCheck) {
     // The right view's disparities: the same matcher on the mirrored pair (the mirrored
@@ -70,9 +93,9 @@ size_t RectifiedMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::
     matcher_->compute(flipR_, flipL_, dispRightFlipped16_);
     cv::flip(dispRightFlipped16_, dispRight16_, 1);
   }
-  if (matchMs) *matchMs = msSince(t0);
+  if (match) *match = matchTimer.elapsed();
 
-  t0 = cv::getTickCount();
+  const StepTimer filterTimer;
   const int invalid16 = (search_.minDisparity - 1) * 16;
   if (params_.leftRightCheck) {
     // The mirrored match is blind in its first numDisparities-1+min columns plus half a
@@ -80,13 +103,14 @@ size_t RectifiedMatcher::compute(const cv::Mat& left, const cv::Mat& right, cv::
     const int blind = paddingFor(search_, params_.blockSize);
     leftRightCheck(disp16_, dispRight16_, params_.leftRightMaxDiff * 16, invalid16, size_.width - blind);
   }
+  if (!leftInside_.empty()) maskOutsideField(disp16_, leftInside_, rightInside_, invalid16);
   if (params_.speckleWindow > 0)
     cv::filterSpeckles(disp16_, invalid16, params_.speckleWindow, static_cast<int>(params_.speckleRange * 16),
                        speckleBuf_);
   disparity.create(size_, CV_32FC1);
   const size_t valid =
       disparityToFloat(disp16_, search_.minDisparity * 16, static_cast<float>(search_.offset), disparity);
-  if (filterMs) *filterMs = msSince(t0);
+  if (filter) *filter = filterTimer.elapsed();
   return valid;
 }
 

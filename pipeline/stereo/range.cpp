@@ -10,8 +10,6 @@ namespace {
 
 std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
 
-double msSince(int64_t t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
-
 }  // namespace
 
 Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const RangeParams& params) {
@@ -53,6 +51,11 @@ Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const Ra
   auto matcher = RectifiedMatcher::create(params, *search, grid);
   if (!matcher) return std::unexpected(matcher.error());
   s.matcher_.emplace(std::move(*matcher));
+  // The fields: what the same rectification makes of an all-white pair (full 255 = every
+  // contributing raw pixel lies inside the image).
+  const cv::Mat white(rect->rawSize, CV_8UC1, cv::Scalar(255));
+  s.rectify(white, white);
+  s.matcher_->setFields(s.rectL_ == 255, s.rectR_ == 255);
   return s;
 }
 
@@ -94,7 +97,7 @@ void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
 
 Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, RangeImage& out) {
   if (auto ok = check(left, right); !ok) return ok;
-  int64_t t0 = cv::getTickCount();
+  const StepTimer rectifyTimer;
   const cv::Mat* l = &left;
   const cv::Mat* r = &right;
   if (left.depth() == CV_16U) {
@@ -108,14 +111,14 @@ Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, Ra
     r = &right8_;
   }
   rectify(*l, *r);
-  timings_.rectify = msSince(t0);
+  timings_.rectify = rectifyTimer.elapsed();
 
   matcher_->compute(rectL_, rectR_, dispGrid_, &timings_.match, &timings_.filter);
   out.disparity.create(rect_.lowSize, CV_32FC1);
   dispGrid_(roi_).copyTo(out.disparity);
   const size_t valid = countFinite(out.disparity);
 
-  t0 = cv::getTickCount();
+  const StepTimer pointsTimer;
   out.points.create(rect_.lowSize, CV_32FC3);
   disparityToPoints(out.disparity, geometry_, out.points);
   out.scale = rect_.scale;
@@ -125,7 +128,7 @@ Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, Ra
   out.baselineMm = rect_.baselineMm;
   out.disparityOffset = search_.offset;
   out.validRatio = static_cast<double>(valid) / static_cast<double>(rect_.lowSize.area());
-  timings_.points = msSince(t0);
+  timings_.points = pointsTimer.elapsed();
   return {};
 }
 

@@ -33,10 +33,11 @@ struct RangeImage {
   double validRatio = 0;  // valid cells / all cells, for statistics
 };
 
-// Wall time of the last compute(), per step, in milliseconds (statistics).
+// Time of the last compute(), per step (statistics; see StepTime).
 struct RangeTimings {
-  double rectify = 0, match = 0, filter = 0, points = 0;
-  double total() const { return rectify + match + filter + points; }
+  StepTime rectify, match, filter, points;
+  double totalWallMs() const { return rectify.wallMs + match.wallMs + filter.wallMs + points.wallMs; }
+  double totalCpuMs() const { return rectify.cpuMs + match.cpuMs + filter.cpuMs + points.cpuMs; }
 };
 
 // One instance per thread: holds the rectification maps and the matcher's scratch buffers.

@@ -13,3 +13,8 @@ pv_add_test(test_stereo_cli
   DEPS pv_stereo pv_stereo_synth
   LABELS integration)
 add_dependencies(test_stereo_cli pickvision)
+
+# On scenes of the cell simulator (renders at the reference 1280x1024).
+pv_add_test(test_stereo_sim
+  SOURCES test_range_sim.cpp
+  DEPS pv_stereo pv_stereo_synth pv_sim)

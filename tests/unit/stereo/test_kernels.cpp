@@ -48,6 +48,17 @@ TEST(LeftRightCheck, KeepsConsistentAndDropsInconsistentPixels) {
   EXPECT_EQ(left.at<short>(0, 1), -16);  // its match x - 3 falls outside the right image
 }
 
+TEST(MaskOutsideField, DropsMatchesWhoseBlockLeavesEitherField) {
+  cv::Mat d(1, 10, CV_16SC1, cv::Scalar(2 * 16));
+  cv::Mat left(1, 10, CV_8UC1, cv::Scalar(255)), right(1, 10, CV_8UC1, cv::Scalar(255));
+  left.at<uint8_t>(0, 9) = 0;   // outside the left field
+  right.at<uint8_t>(0, 3) = 0;  // left x = 5 matches here
+  d.at<short>(0, 7) = -16;      // already invalid stays so
+  maskOutsideField(d, left, right, -16);
+  const cv::Mat expected = (cv::Mat_<short>(1, 10) << -16, -16, 32, 32, 32, -16, 32, -16, 32, -16);
+  EXPECT_EQ(cv::countNonZero(d != expected), 0) << d;
+}
+
 TEST(DisparityToFloat, ConvertsFixedPointAndMarksHoles) {
   cv::Mat d16 = (cv::Mat_<short>(1, 4) << -16, 0, 40, 17);
   cv::Mat f(1, 4, CV_32FC1);
