@@ -41,7 +41,7 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
     for (int x = 0; x < left16.cols; ++x) {
       const short d = left16.at<short>(y, x);
       if (d == invalid16) continue;
-      const int xr = static_cast<int>(std::floor(x - d / 16.0 + 0.5));
+      const int xr = x - static_cast<int>(std::floor(d / 16.0 + 0.5));
       bool ok = xr >= 0 && xr < left16.cols;
       if (ok && xr >= rightKnownEnd) continue;
       if (ok) {
@@ -51,6 +51,22 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
       if (!ok) out.at<short>(y, x) = static_cast<short>(invalid16);
     }
   out.copyTo(left16);
+}
+
+void maskOutsideField(cv::Mat& disp16, const cv::Mat& leftInside, const cv::Mat& rightInside, int invalid16) {
+  CV_Assert(disp16.type() == CV_16SC1 && leftInside.type() == CV_8UC1 && rightInside.type() == CV_8UC1 &&
+            leftInside.size() == disp16.size() && rightInside.size() == disp16.size());
+  const int w = disp16.cols;
+  for (int y = 0; y < disp16.rows; ++y) {
+    short* d = disp16.ptr<short>(y);
+    const uint8_t* l = leftInside.ptr<uint8_t>(y);
+    const uint8_t* r = rightInside.ptr<uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      if (d[x] == invalid16) continue;
+      const int xr = x - ((d[x] + 8) >> 4);
+      if (!l[x] || xr < 0 || xr >= w || !r[xr]) d[x] = static_cast<short>(invalid16);
+    }
+  }
 }
 
 size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::Mat& dst) {
@@ -67,6 +83,16 @@ size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::
     }
   }
   return valid;
+}
+
+size_t countFinite(const cv::Mat& f32) {
+  CV_Assert(f32.type() == CV_32FC1);
+  size_t n = 0;
+  for (int y = 0; y < f32.rows; ++y) {
+    const float* p = f32.ptr<float>(y);
+    for (int x = 0; x < f32.cols; ++x) n += !std::isnan(p[x]);
+  }
+  return n;
 }
 
 void disparityToPoints(const cv::Mat& disp, const PointsGeometry& g, cv::Mat& points) {

@@ -15,7 +15,7 @@ namespace pv {
 void toEightBit(const cv::Mat& src, double fullScale, cv::Mat& dst);
 
 // Left-right consistency: a left disparity d at (x, y) survives when the right disparity at
-// (x - d, y) differs from d by at most maxDiff16 (1/16 px); otherwise it becomes invalid16.
+// (x - round(d), y) (halves up) differs from d by at most maxDiff16 (1/16 px); otherwise it becomes invalid16.
 // Both CV_16SC1 of the same size, right disparities indexed by right-image pixels. Right
 // pixels at x >= rightKnownEnd had no disparity computed (the matcher's blind band of the
 // right view): a left disparity landing there is kept.
@@ -23,9 +23,18 @@ void leftRightCheck(cv::Mat& left16, const cv::Mat& right16, int maxDiff16, int 
 void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDiff16, int invalid16,
                              int rightKnownEnd);
 
+// Invalidates left disparities whose matching block reaches outside a camera's field:
+// leftInside/rightInside (CV_8UC1, non-zero where the whole block lies inside the field)
+// are tested at (x, y) and at the match (x - round(d), y). Near the border of a field the
+// blocks see the black outside, and the two borders match each other, not the scene.
+void maskOutsideField(cv::Mat& disp16, const cv::Mat& leftInside, const cv::Mat& rightInside, int invalid16);
+
 // Fixed point -> pixels plus `offset`; entries below minValid16 (invalid16 and the
 // matcher's own marks) become NaN. dst: CV_32FC1 of src's size. Returns the valid count.
 size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::Mat& dst);
+
+// Number of non-NaN entries of a CV_32FC1 image.
+size_t countFinite(const cv::Mat& f32);
 
 // Rectified-grid geometry of the points kernel: P = the grid's projection (P1Low), baseline
 // in mm, R1 the rectified <- raw rotation. A cell (u, v) with disparity d has the rectified

@@ -10,27 +10,6 @@ namespace {
 
 std::string sizeText(cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
 
-double msSince(int64_t t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
-
-cv::Ptr<cv::StereoMatcher> makeMatcher(const RangeParams& p, const DisparitySearch& s) {
-  // Speckle filtering and the left-right check run outside the matcher (filterSpeckles,
-  // leftRightCheck) so that both matchers get exactly the same post-processing.
-  if (p.matcher == StereoMatcherKind::kSemiGlobal) {
-    const int area = p.blockSize * p.blockSize;
-    auto m = cv::StereoSGBM::create(s.minDisparity, s.numDisparities, p.blockSize, 8 * area, 32 * area, -1, 31,
-                                    p.uniquenessRatio, 0, 0, cv::StereoSGBM::MODE_SGBM);
-    return m;
-  }
-  auto m = cv::StereoBM::create(s.numDisparities, p.blockSize);
-  m->setMinDisparity(s.minDisparity);
-  m->setUniquenessRatio(p.uniquenessRatio);
-  m->setSpeckleWindowSize(0);
-  m->setDisp12MaxDiff(-1);
-  m->setTextureThreshold(10);
-  m->setPreFilterCap(31);
-  return m;
-}
-
 }  // namespace
 
 Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const RangeParams& params) {
@@ -39,12 +18,14 @@ Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const Ra
   auto search = chooseDisparitySearch(*rect, params);
   if (!search) return std::unexpected(search.error());
   applyDisparityOffset(*rect, search->offset);
+  rect->padLeft = paddingFor(*search, params.blockSize);
 
   RangeStage s;
   s.calib_ = calib;
   s.params_ = params;
   s.rect_ = *rect;
   s.search_ = *search;
+  s.roi_ = cv::Rect(rect->padLeft, 0, rect->lowSize.width, rect->lowSize.height);
   s.geometry_.fx = rect->P1Low(0, 0);
   s.geometry_.fy = rect->P1Low(1, 1);
   s.geometry_.cx = rect->P1Low(0, 2);
@@ -52,21 +33,29 @@ Expected<RangeStage> RangeStage::create(const StereoCalibration& calib, const Ra
   s.geometry_.baselineMm = rect->baselineMm;
   s.geometry_.rectToRaw = rect->R1.t();
 
-  const cv::Size raw = rect->rawSize, low = rect->lowSize;
+  const cv::Size low = rect->lowSize, grid = matchGrid(*rect).size;
   try {
     RectifyMaps maps = buildRectifyMaps(calib, *rect, params.downsample, CV_16SC2);
     s.mapL1_ = maps.left1, s.mapL2_ = maps.left2, s.mapR1_ = maps.right1, s.mapR2_ = maps.right2;
-    const cv::Size step = params.downsample == Downsample::kRemapThenArea ? raw : low;
+    const cv::Size step =
+        params.downsample == Downsample::kRemapThenArea ? mapTarget(*rect, params.downsample).size : low;
     s.stepL_.create(step, CV_8UC1);
     s.stepR_.create(step, CV_8UC1);
-    s.matcher_ = makeMatcher(params, *search);
   } catch (const cv::Exception& e) {
     return fail(Errc::kCalibration, std::string("cannot build the rectification maps: ") + e.what());
   }
-  s.left8_.create(raw, CV_8UC1);
-  s.right8_.create(raw, CV_8UC1);
-  for (cv::Mat* m : {&s.rectL_, &s.rectR_, &s.flipL_, &s.flipR_}) m->create(low, CV_8UC1);
-  for (cv::Mat* m : {&s.disp16_, &s.dispRightFlipped16_, &s.dispRight16_}) m->create(low, CV_16SC1);
+  s.left8_.create(rect->rawSize, CV_8UC1);
+  s.right8_.create(rect->rawSize, CV_8UC1);
+  for (cv::Mat* m : {&s.rectL_, &s.rectR_}) m->create(grid, CV_8UC1);
+  s.dispGrid_.create(grid, CV_32FC1);
+  auto matcher = RectifiedMatcher::create(params, *search, grid);
+  if (!matcher) return std::unexpected(matcher.error());
+  s.matcher_.emplace(std::move(*matcher));
+  // The fields: what the same rectification makes of an all-white pair (full 255 = every
+  // contributing raw pixel lies inside the image).
+  const cv::Mat white(rect->rawSize, CV_8UC1, cv::Scalar(255));
+  s.rectify(white, white);
+  s.matcher_->setFields(s.rectL_ == 255, s.rectR_ == 255);
   return s;
 }
 
@@ -85,7 +74,7 @@ Expected<void> RangeStage::check(const cv::Mat& left, const cv::Mat& right) cons
 }
 
 void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
-  const cv::Size low = rect_.lowSize;
+  const cv::Size low = rect_.lowSize, grid = rectL_.size();
   switch (params_.downsample) {
     case Downsample::kRemapLowRes:
       cv::remap(left8, rectL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
@@ -94,8 +83,8 @@ void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
     case Downsample::kRemapThenArea:
       cv::remap(left8, stepL_, mapL1_, mapL2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
       cv::remap(right8, stepR_, mapR1_, mapR2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      cv::resize(stepL_, rectL_, low, 0, 0, cv::INTER_AREA);
-      cv::resize(stepR_, rectR_, low, 0, 0, cv::INTER_AREA);
+      cv::resize(stepL_, rectL_, grid, 0, 0, cv::INTER_AREA);
+      cv::resize(stepR_, rectR_, grid, 0, 0, cv::INTER_AREA);
       break;
     case Downsample::kAreaThenRemap:
       cv::resize(left8, stepL_, low, 0, 0, cv::INTER_AREA);
@@ -106,20 +95,9 @@ void RangeStage::rectify(const cv::Mat& left8, const cv::Mat& right8) {
   }
 }
 
-void RangeStage::match() {
-  matcher_->compute(rectL_, rectR_, disp16_);
-  if (!params_.leftRightCheck) return;
-  // The right image's disparities: the same matcher on the mirrored pair (mirrored right as
-  // the left image) sees the same disparity range.
-  cv::flip(rectL_, flipL_, 1);
-  cv::flip(rectR_, flipR_, 1);
-  matcher_->compute(flipR_, flipL_, dispRightFlipped16_);
-  cv::flip(dispRightFlipped16_, dispRight16_, 1);
-}
-
 Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, RangeImage& out) {
   if (auto ok = check(left, right); !ok) return ok;
-  int64_t t0 = cv::getTickCount();
+  const StepTimer rectifyTimer;
   const cv::Mat* l = &left;
   const cv::Mat* r = &right;
   if (left.depth() == CV_16U) {
@@ -133,29 +111,14 @@ Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, Ra
     r = &right8_;
   }
   rectify(*l, *r);
-  timings_.rectify = msSince(t0);
+  timings_.rectify = rectifyTimer.elapsed();
 
-  t0 = cv::getTickCount();
-  match();
-  timings_.match = msSince(t0);
-
-  t0 = cv::getTickCount();
-  const int invalid16 = (search_.minDisparity - 1) * 16;
-  if (params_.leftRightCheck) {
-    // The mirrored match leaves its first numDisparities-1+min columns (plus half a block)
-    // blind: the right image's last columns.
-    const int blind = std::max(search_.numDisparities - 1 + search_.minDisparity, 0) + params_.blockSize / 2 + 1;
-    leftRightCheck(disp16_, dispRight16_, params_.leftRightMaxDiff * 16, invalid16, rect_.lowSize.width - blind);
-  }
-  if (params_.speckleWindow > 0)
-    cv::filterSpeckles(disp16_, invalid16, params_.speckleWindow, static_cast<int>(params_.speckleRange * 16),
-                       speckleBuf_);
+  matcher_->compute(rectL_, rectR_, dispGrid_, &timings_.match, &timings_.filter);
   out.disparity.create(rect_.lowSize, CV_32FC1);
-  const size_t valid =
-      disparityToFloat(disp16_, search_.minDisparity * 16, static_cast<float>(search_.offset), out.disparity);
-  timings_.filter = msSince(t0);
+  dispGrid_(roi_).copyTo(out.disparity);
+  const size_t valid = countFinite(out.disparity);
 
-  t0 = cv::getTickCount();
+  const StepTimer pointsTimer;
   out.points.create(rect_.lowSize, CV_32FC3);
   disparityToPoints(out.disparity, geometry_, out.points);
   out.scale = rect_.scale;
@@ -165,7 +128,7 @@ Expected<void> RangeStage::compute(const cv::Mat& left, const cv::Mat& right, Ra
   out.baselineMm = rect_.baselineMm;
   out.disparityOffset = search_.offset;
   out.validRatio = static_cast<double>(valid) / static_cast<double>(rect_.lowSize.area());
-  timings_.points = msSince(t0);
+  timings_.points = pointsTimer.elapsed();
   return {};
 }
 

@@ -3,13 +3,15 @@
 // the random-dot pair at low resolution, left-right check, speckle filtering, 3-D points.
 // docs/range.md explains the choices (matcher, downsampling, rectified field) with figures.
 
-#include <opencv2/calib3d.hpp>
+#include <optional>
+
 #include <opencv2/core.hpp>
 
 #include "common/error.h"
 #include "config/calibration.h"
 #include "config/range_params.h"
 #include "pipeline/stereo/disparity_kernels.h"
+#include "pipeline/stereo/matcher.h"
 #include "pipeline/stereo/rectify.h"
 
 namespace pv {
@@ -31,10 +33,11 @@ struct RangeImage {
   double validRatio = 0;  // valid cells / all cells, for statistics
 };
 
-// Wall time of the last compute(), per step, in milliseconds (statistics).
+// Time of the last compute(), per step (statistics; see StepTime).
 struct RangeTimings {
-  double rectify = 0, match = 0, filter = 0, points = 0;
-  double total() const { return rectify + match + filter + points; }
+  StepTime rectify, match, filter, points;
+  double totalWallMs() const { return rectify.wallMs + match.wallMs + filter.wallMs + points.wallMs; }
+  double totalCpuMs() const { return rectify.cpuMs + match.cpuMs + filter.cpuMs + points.cpuMs; }
 };
 
 // One instance per thread: holds the rectification maps and the matcher's scratch buffers.
@@ -61,27 +64,28 @@ class RangeStage {
   const Rectification& rectification() const { return rect_; }
   const DisparitySearch& search() const { return search_; }
   const RangeTimings& lastTimings() const { return timings_; }
-  // The low-resolution rectified pair of the last compute() (8 bit), for tools and tests.
-  const cv::Mat& rectifiedLeft() const { return rectL_; }
-  const cv::Mat& rectifiedRight() const { return rectR_; }
+  // The low-resolution rectified pair of the last compute() (8 bit, views of the range
+  // image's grid; the right one shifted by the disparity offset), for tools and tests.
+  cv::Mat rectifiedLeft() const { return rectL_(roi_); }
+  cv::Mat rectifiedRight() const { return rectR_(roi_); }
 
  private:
   RangeStage() = default;
   Expected<void> check(const cv::Mat& left, const cv::Mat& right) const;
   void rectify(const cv::Mat& left8, const cv::Mat& right8);
-  void match();
 
   RangeParams params_;
   StereoCalibration calib_;
   Rectification rect_;
   DisparitySearch search_;
   PointsGeometry geometry_;
-  cv::Ptr<cv::StereoMatcher> matcher_;
+  std::optional<RectifiedMatcher> matcher_;
   cv::Mat mapL1_, mapL2_, mapR1_, mapR2_;  // fixed-point maps onto the grid the mode samples
   cv::Mat left8_, right8_;                 // 16-bit input brought to 8 bit
   cv::Mat stepL_, stepR_;                  // intermediate: raw at low res, or rectified at full res
-  cv::Mat rectL_, rectR_;
-  cv::Mat flipL_, flipR_, disp16_, dispRightFlipped16_, dispRight16_, speckleBuf_;
+  cv::Mat rectL_, rectR_;                  // padded matching grid (Rectification::padLeft)
+  cv::Mat dispGrid_;
+  cv::Rect roi_;                           // the range image inside the padded grid
   RangeTimings timings_;
 };
 
