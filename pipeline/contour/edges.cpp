@@ -1,0 +1,169 @@
+// Direction-coded edge image and its dilation (fast paths and their references).
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "pipeline/contour/contour.h"
+
+namespace pv::contour {
+namespace {
+
+constexpr float kTan22 = 0.41421356f;  // tan(22.5 degrees)
+constexpr float kTan67 = 2.41421356f;  // tan(67.5 degrees)
+
+inline float magSq(float gx, float gy) { return gx * gx + gy * gy; }
+
+// Offsets of the two neighbours across an edge of the given code (the gradient line).
+inline void acrossNeighbours(int code, int& ox, int& oy) {
+  switch (code & 3) {
+    case 0: ox = 1; oy = 0; break;
+    case 1: ox = 1; oy = 1; break;
+    case 2: ox = 0; oy = 1; break;
+    default: ox = -1; oy = 1; break;
+  }
+}
+
+float pixelAt(const cv::Mat& img, int y, int x) {
+  return img.depth() == CV_8U ? static_cast<float>(img.at<std::uint8_t>(y, x))
+                              : static_cast<float>(img.at<std::uint16_t>(y, x));
+}
+
+}  // namespace
+
+int directionCode(float gx, float gy) {
+  const float ax = std::abs(gx), ay = std::abs(gy);
+  if (ay <= ax * kTan22) return gx >= 0 ? 0 : 4;
+  if (ay >= ax * kTan67) return gy >= 0 ? 2 : 6;
+  if (gx > 0) return gy > 0 ? 1 : 7;
+  return gy > 0 ? 3 : 5;
+}
+
+int directionCodeOfAngle(double deg) {
+  const double r = deg * CV_PI / 180.0;
+  return directionCode(static_cast<float>(std::cos(r)), static_cast<float>(std::sin(r)));
+}
+
+std::uint8_t MatchRule::accept(int code) const {
+  std::uint8_t m = 0;
+  const int tol = std::clamp(codeTolerance, 0, 3);
+  for (int d = -tol; d <= tol; ++d) {
+    m |= codeBit(code + d + 8);
+    if (ignorePolarity) m |= codeBit(code + d + 12);
+  }
+  return m;
+}
+
+void computeEdgeCodes(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
+                      cv::Mat& codes) {
+  CV_Assert(gray.type() == CV_8UC1 || gray.type() == CV_16UC1);
+  cv::Sobel(gray, gx, CV_32F, 1, 0, 3, 1.0, 0.0, cv::BORDER_REPLICATE);
+  cv::Sobel(gray, gy, CV_32F, 0, 1, 3, 1.0, 0.0, cv::BORDER_REPLICATE);
+  codes.create(gray.size(), CV_8UC1);
+  codes.setTo(0);
+  const float thr = minMagnitude * minMagnitude;
+  const int rows = gray.rows, cols = gray.cols;
+  for (int y = 1; y < rows - 1; ++y) {
+    const float* px = gx.ptr<float>(y);
+    const float* py = gy.ptr<float>(y);
+    std::uint8_t* out = codes.ptr<std::uint8_t>(y);
+    for (int x = 1; x < cols - 1; ++x) {
+      const float m = magSq(px[x], py[x]);
+      if (m < thr || m == 0) continue;
+      const int code = directionCode(px[x], py[x]);
+      if (thin) {
+        int ox, oy;
+        acrossNeighbours(code, ox, oy);
+        const float* ax = gx.ptr<float>(y + oy) + x + ox;
+        const float* ay = gy.ptr<float>(y + oy) + x + ox;
+        const float* bx = gx.ptr<float>(y - oy) + x - ox;
+        const float* by = gy.ptr<float>(y - oy) + x - ox;
+        if (!(m > magSq(*bx, *by) && m >= magSq(*ax, *ay))) continue;
+      }
+      out[x] = codeBit(code);
+    }
+  }
+}
+
+void computeEdgeCodesRef(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
+                         cv::Mat& codes) {
+  CV_Assert(gray.type() == CV_8UC1 || gray.type() == CV_16UC1);
+  const int rows = gray.rows, cols = gray.cols;
+  gx.create(gray.size(), CV_32F);
+  gy.create(gray.size(), CV_32F);
+  auto at = [&](int y, int x) {
+    return pixelAt(gray, std::clamp(y, 0, rows - 1), std::clamp(x, 0, cols - 1));
+  };
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x) {
+      gx.at<float>(y, x) = (at(y - 1, x + 1) + 2 * at(y, x + 1) + at(y + 1, x + 1)) -
+                           (at(y - 1, x - 1) + 2 * at(y, x - 1) + at(y + 1, x - 1));
+      gy.at<float>(y, x) = (at(y + 1, x - 1) + 2 * at(y + 1, x) + at(y + 1, x + 1)) -
+                           (at(y - 1, x - 1) + 2 * at(y - 1, x) + at(y - 1, x + 1));
+    }
+  codes = cv::Mat::zeros(gray.size(), CV_8UC1);
+  const float thr = minMagnitude * minMagnitude;
+  auto mag = [&](int y, int x) { return magSq(gx.at<float>(y, x), gy.at<float>(y, x)); };
+  for (int y = 1; y < rows - 1; ++y)
+    for (int x = 1; x < cols - 1; ++x) {
+      const float m = mag(y, x);
+      if (m < thr || m == 0) continue;
+      const int code = directionCode(gx.at<float>(y, x), gy.at<float>(y, x));
+      int ox, oy;
+      acrossNeighbours(code, ox, oy);
+      if (thin && !(m > mag(y - oy, x - ox) && m >= mag(y + oy, x + ox))) continue;
+      codes.at<std::uint8_t>(y, x) = codeBit(code);
+    }
+}
+
+void dilateCodes(const cv::Mat& codes, int radius, cv::Mat& out) {
+  CV_Assert(codes.type() == CV_8UC1 && radius >= 0 && radius <= 32);
+  CV_Assert(out.data != codes.data || radius == 0);
+  const int rows = codes.rows, cols = codes.cols;
+  out.create(codes.size(), CV_8UC1);
+  // Vertical pass from the input (a plain OR of rows, vectorised by the compiler) ...
+  for (int y = 0; y < rows; ++y) {
+    std::uint8_t* o = out.ptr<std::uint8_t>(y);
+    std::copy_n(codes.ptr<std::uint8_t>(y), cols, o);
+    for (int k = std::max(0, y - radius); k <= std::min(rows - 1, y + radius); ++k) {
+      if (k == y) continue;
+      const std::uint8_t* s = codes.ptr<std::uint8_t>(k);
+      for (int x = 0; x < cols; ++x) o[x] |= s[x];
+    }
+  }
+  if (radius == 0) return;
+  // ... then horizontal in place, keeping the last `radius` originals in a ring.
+  std::array<std::uint8_t, 33> ring{};
+  for (int y = 0; y < rows; ++y) {
+    std::uint8_t* o = out.ptr<std::uint8_t>(y);
+    int head = 0, held = 0;
+    for (int x = 0; x < cols; ++x) {
+      const std::uint8_t orig = o[x];
+      std::uint8_t v = orig;
+      for (int i = 0; i < held; ++i) v |= ring[i];
+      for (int k = 1; k <= radius && x + k < cols; ++k) v |= o[x + k];
+      ring[head] = orig;
+      head = (head + 1) % radius;
+      held = std::min(held + 1, radius);
+      o[x] = v;
+    }
+  }
+}
+
+void dilateCodesRef(const cv::Mat& codes, int radius, cv::Mat& out) {
+  CV_Assert(codes.type() == CV_8UC1 && radius >= 0);
+  out = cv::Mat::zeros(codes.size(), CV_8UC1);
+  for (int y = 0; y < codes.rows; ++y)
+    for (int x = 0; x < codes.cols; ++x) {
+      std::uint8_t v = 0;
+      for (int j = -radius; j <= radius; ++j)
+        for (int i = -radius; i <= radius; ++i) {
+          const int yy = y + j, xx = x + i;
+          if (yy >= 0 && yy < codes.rows && xx >= 0 && xx < codes.cols) v |= codes.at<std::uint8_t>(yy, xx);
+        }
+      out.at<std::uint8_t>(y, x) = v;
+    }
+}
+
+}  // namespace pv::contour

@@ -1,0 +1,113 @@
+// Contour templates and the similarity S(dx, dy, dtheta) of the seed paper (equations (1), (2)).
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/contour/contour.h"
+
+namespace pv::contour {
+
+void rectangleTemplate(double w, double h, double spacing, double cornerGap, std::vector<ContourPoint>& out) {
+  out.clear();
+  CV_Assert(w > 0 && h > 0 && spacing > 0);
+  // One side from corner a to corner b with outward normal n: evenly spaced points, keeping
+  // `cornerGap` free at both ends.
+  auto side = [&](double ax, double ay, double bx, double by, float nx, float ny) {
+    const double len = std::hypot(bx - ax, by - ay);
+    const double usable = len - 2 * cornerGap;
+    if (usable <= 0) return;
+    const int n = std::max(1, static_cast<int>(std::floor(usable / spacing)) + 1);
+    const double step = n > 1 ? usable / (n - 1) : 0;
+    for (int i = 0; i < n; ++i) {
+      const double t = (n > 1 ? cornerGap + i * step : len / 2) / len;
+      ContourPoint p;
+      p.x = static_cast<float>(ax + t * (bx - ax));
+      p.y = static_cast<float>(ay + t * (by - ay));
+      p.nx = nx;
+      p.ny = ny;
+      p.code = directionCode(nx, ny);
+      out.push_back(p);
+    }
+  };
+  const double hw = w / 2, hh = h / 2;
+  side(-hw, -hh, hw, -hh, 0, -1);  // top edge of the image, normal up
+  side(hw, -hh, hw, hh, 1, 0);
+  side(hw, hh, -hw, hh, 0, 1);
+  side(-hw, hh, -hw, -hh, -1, 0);
+}
+
+void placeTemplate(std::span<const ContourPoint> tmpl, double angleDeg, double scale, std::vector<PlacedPoint>& out) {
+  out.resize(tmpl.size());
+  const double a = angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  for (size_t k = 0; k < tmpl.size(); ++k) {
+    const ContourPoint& p = tmpl[k];
+    const double x = scale * p.x, y = scale * p.y;
+    out[k].dx = static_cast<int>(std::lround(x * c - y * s));
+    out[k].dy = static_cast<int>(std::lround(x * s + y * c));
+    out[k].code = directionCode(static_cast<float>(p.nx * c - p.ny * s), static_cast<float>(p.nx * s + p.ny * c));
+  }
+}
+
+void computeResponses(const cv::Mat& dilated, const MatchRule& rule, cv::Mat& responses) {
+  CV_Assert(dilated.type() == CV_8UC1);
+  const int rows = dilated.rows, cols = dilated.cols;
+  responses.create(rows * kDirections, cols, CV_8UC1);
+  for (int c = 0; c < kDirections; ++c) {
+    const std::uint8_t m = rule.accept(c);
+    for (int y = 0; y < rows; ++y) {
+      const std::uint8_t* s = dilated.ptr<std::uint8_t>(y);
+      std::uint8_t* o = responses.ptr<std::uint8_t>(c * rows + y);
+      for (int x = 0; x < cols; ++x) o[x] = (s[x] & m) != 0;
+    }
+  }
+}
+
+int similarityRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const PlacedPoint> pts, int x, int y) {
+  int s = 0;
+  for (const PlacedPoint& p : pts) {
+    const int xx = x + p.dx, yy = y + p.dy;
+    if (xx < 0 || yy < 0 || xx >= dilated.cols || yy >= dilated.rows) continue;
+    if (dilated.at<std::uint8_t>(yy, xx) & rule.accept(p.code)) ++s;
+  }
+  return s;
+}
+
+void similarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
+                   cv::Mat& out) {
+  CV_Assert(responses.type() == CV_8UC1 && responses.rows == imageRows * kDirections && pts.size() <= 65535);
+  out.create(window.height, window.width, CV_16UC1);
+  out.setTo(0);
+  const int cols = responses.cols;
+  // Row of the map outer, points inner: the accumulator row stays in L1 while each point adds
+  // a contiguous run of its response plane (the linemod "linearised response" idea).
+  for (int r = 0; r < window.height; ++r) {
+    std::uint16_t* acc = out.ptr<std::uint16_t>(r);
+    for (const PlacedPoint& p : pts) {
+      const int y = window.y + r + p.dy;
+      if (y < 0 || y >= imageRows) continue;
+      const int x0 = window.x + p.dx;
+      const int c0 = std::max(0, -x0), c1 = std::min(window.width, cols - x0);
+      if (c0 >= c1) continue;
+      const std::uint8_t* src = responses.ptr<std::uint8_t>((p.code & 7) * imageRows + y);
+      for (int c = c0; c < c1; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + src[x0 + c]);
+    }
+  }
+}
+
+void similarityMapRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const PlacedPoint> pts,
+                      cv::Rect window, cv::Mat& out) {
+  out = cv::Mat::zeros(window.height, window.width, CV_16UC1);
+  for (int r = 0; r < window.height; ++r)
+    for (int c = 0; c < window.width; ++c)
+      out.at<std::uint16_t>(r, c) =
+          static_cast<std::uint16_t>(similarityRef(dilated, rule, pts, window.x + c, window.y + r));
+}
+
+double parabolicPeak(double fm, double f0, double fp) {
+  const double den = fm - 2 * f0 + fp;
+  if (den >= 0) return 0;  // not a strict maximum (flat or a trough)
+  return std::clamp(0.5 * (fm - fp) / den, -0.5, 0.5);
+}
+
+}  // namespace pv::contour
