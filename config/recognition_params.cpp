@@ -9,6 +9,9 @@ ExtractParams parseExtractParams(const MapReader& m) {
   p.layerToleranceMm = m.number("layer_tolerance_mm", p.layerToleranceMm, 1.0, 1000.0);
   p.angleStepDeg = m.number("angle_step_deg", p.angleStepDeg, 0.1, 45.0);
   p.minScore = m.number("min_score", p.minScore, 0.0, 1.0);
+  p.minBoundary = m.number("min_boundary", p.minBoundary, 0.0, 1.0);
+  p.cellMm = m.number("cell_mm", p.cellMm, 1.0, 100.0);
+  p.passes = m.integer("passes", p.passes, 1, 50);
   p.maxCandidates = m.integer("max_candidates", p.maxCandidates, 1, 10000);
   m.finish();
   return p;

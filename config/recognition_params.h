@@ -8,8 +8,11 @@ class MapReader;
 
 struct ExtractParams {
   double layerToleranceMm = 40;  // points within this of the top layer belong to it
-  double angleStepDeg = 2;       // rotation step of the silhouette templates
-  double minScore = 0.75;        // silhouette match score in [0, 1] to keep a candidate
+  double angleStepDeg = 2;       // rotation step of the silhouette templates (coarse search: twice it)
+  double minScore = 0.9;         // fraction of the silhouette that must be top layer
+  double minBoundary = 0.3;      // fraction of the outline that must lie on layer boundary
+  double cellMm = 10;            // cell of the orthographic height map
+  int passes = 4;                // greedy passes over the unexplained part of the layer
   int maxCandidates = 64;
 };
 

@@ -1,14 +1,192 @@
 #include "pipeline/extract/extract.h"
 
-namespace pv {
+#include <algorithm>
+#include <cmath>
 
-Expected<ExtractStage> ExtractStage::create(const StereoCalibration&, const std::vector<ModelConfig>&,
-                                            const ExtractParams&) {
-  return ExtractStage();
+#include <opencv2/imgproc.hpp>
+
+#include "common/angles.h"
+
+namespace pv {
+namespace {
+
+constexpr double kSizeVariants[] = {0.98, 0.99, 1.0, 1.01, 1.02};
+constexpr int kMaxGridCells = 1024;
+constexpr double kHistBinMm = 5;
+constexpr double kLayerWindowMm = 15;
+constexpr double kMaxOverlap = 0.15;      // share of a hypothesis that may overlap accepted ones
+constexpr double kDuplicateShift = 0.2;    // a candidate this close (share of the width) ...
+constexpr double kDuplicateAngleDeg = 15;  // ... and this similar in angle repeats another
+
+double rectArea(const std::array<cv::Point2f, 4>& p) {
+  return std::abs(cv::contourArea(std::vector<cv::Point2f>(p.begin(), p.end())));
 }
 
-Expected<void> ExtractStage::extract(const RangeImage&, std::vector<Candidate>&) {
-  return fail(Errc::kInternal, "extraction stage not built yet");
+}  // namespace
+
+Expected<ExtractStage> ExtractStage::create(const StereoCalibration& calib, const std::vector<ModelConfig>& models,
+                                            const ExtractParams& params) {
+  if (models.empty()) return fail(Errc::kConfig, "extraction needs at least one model");
+  ExtractStage s;
+  s.camToRobot_ = calib.cameraToRobot;
+  s.models_ = models;
+  s.params_ = params;
+  return s;
+}
+
+Expected<void> ExtractStage::extract(const RangeImage& range, std::vector<Candidate>& out) {
+  if (range.points.type() != CV_32FC3) return fail(Errc::kInvalidArgument, "range image points must be CV_32FC3");
+  cv::Point2d lo, hi;
+  cv::Mat cam = range.points;
+  const int valid = extract::pointsToRobot(cam, camToRobot_, robot_, lo, hi);
+  out.clear();
+  layerZ_.reset();
+  if (valid == 0) return {};
+  return extractFromRobotPoints(robot_, lo, hi, out);
+}
+
+Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, cv::Point2d lo, cv::Point2d hi,
+                                                    std::vector<Candidate>& out) {
+  if (robotPoints.type() != CV_32FC3) return fail(Errc::kInvalidArgument, "robot points must be CV_32FC3");
+  out.clear();
+  layerZ_.reset();
+  grid_ = extract::makeGrid(lo, hi, params_.cellMm, 4 * params_.cellMm, kMaxGridCells);
+  if (grid_.cellMm != configuredCell_) {
+    std::vector<extract::SilhouetteModel> sm;
+    double minArea = 1e300;
+    for (const auto& m : models_) {
+      sm.push_back({m.sizeMm[0] / grid_.cellMm, m.sizeMm[1] / grid_.cellMm, m.symmetryDeg()});
+      minArea = std::min(minArea, sm.back().lengthCells * sm.back().widthCells);
+    }
+    search_.configure(sm, 2 * params_.angleStepDeg, params_.angleStepDeg,
+                      std::vector<double>(std::begin(kSizeVariants), std::end(kSizeVariants)));
+    minSupportCells_ = std::max(4, static_cast<int>(0.5 * minArea));
+    configuredCell_ = grid_.cellMm;
+  }
+  extract::splatHeights(robotPoints, grid_, height_);
+  extract::fillHoles(height_, 2, 3, scratch_);
+  const auto layer = extract::findTopLayer(height_, kHistBinMm, kLayerWindowMm, minSupportCells_, hist_);
+  if (!layer) {
+    layerMaskOut_ = cv::Mat::zeros(height_.size(), CV_8U);
+    return {};
+  }
+  layerZ_ = layer->z;
+  // Everything at or above the layer's lower bound: spikes above it are noise of the layer.
+  cv::compare(height_, layer->z - params_.layerToleranceMm, mask_, cv::CMP_GE);
+  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
+  cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, k3);
+  cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, k3);
+  mask_.copyTo(layerMaskOut_);
+  taken_.clear();
+  resolveLayer(out);
+  return {};
+}
+
+void ExtractStage::faceCorners(const Candidate& c, double grow, std::array<cv::Point2f, 4>& out) const {
+  const ModelConfig& m = models_[c.modelIndex];
+  const cv::Point2d at = grid_.toCell(c.x, c.y);
+  extract::rectangleCorners(at.x, at.y, c.rz, m.sizeMm[0] / grid_.cellMm * c.sizeScale + grow,
+                            m.sizeMm[1] / grid_.cellMm * c.sizeScale + grow, out.data());
+}
+
+Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out) {
+  out.clear();
+  if (!layerZ_) return layerMaskOut_.empty() ? fail(Errc::kState, "extractResidual before extract") : Expected<void>{};
+  layerMaskOut_.copyTo(mask_);
+  taken_.clear();
+  for (const Candidate& f : found) {
+    if (f.modelIndex < 0 || f.modelIndex >= static_cast<int>(models_.size())) continue;
+    std::array<cv::Point2f, 4> corners;
+    faceCorners(f, 0.0, corners);
+    taken_.push_back(corners);
+    faceCorners(f, 1.0, corners);  // half a cell more on each side leaves no sliver
+    std::array<cv::Point, 4> poly;
+    for (int k = 0; k < 4; ++k) poly[k] = cv::Point(cvRound(corners[k].x), cvRound(corners[k].y));
+    cv::fillConvexPoly(mask_, poly.data(), 4, cv::Scalar(0));
+  }
+  cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  resolveLayer(out);
+  return {};
+}
+
+// Greedy resolution of the layer mask: accept the best non-overlapping hypotheses, remove their
+// faces from the mask, search the rest again (whose new boundary now bounds the neighbours).
+void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
+  double minArea = 1e300;
+  for (const auto& m : models_) minArea = std::min(minArea, m.sizeMm[0] * m.sizeMm[1] / (grid_.cellMm * grid_.cellMm));
+  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
+  if (cv::countNonZero(mask_) < 0.5 * minArea) return;
+  for (int pass = 0; pass < params_.passes && static_cast<int>(out.size()) < params_.maxCandidates; ++pass) {
+    search_.search(mask_, params_.minBoundary, params_.minScore, hyps_);
+    std::sort(hyps_.begin(), hyps_.end(), [](const auto& a, const auto& b) {
+      return a.boundary * a.inside > b.boundary * b.inside;
+    });
+    const size_t firstOfPass = taken_.size();
+    for (const extract::Hypothesis& h : hyps_) {
+      if (static_cast<int>(out.size()) >= params_.maxCandidates) break;
+      const ModelConfig& m = models_[h.model];
+      const double w = m.sizeMm[0] / grid_.cellMm * h.scale, hh = m.sizeMm[1] / grid_.cellMm * h.scale;
+      std::array<cv::Point2f, 4> corners;
+      extract::rectangleCorners(h.c, h.r, h.angleDeg, w, hh, corners.data());
+      const double area = rectArea(corners);
+      double worst = 0;
+      for (const auto& t : taken_) worst = std::max(worst, extract::overlapArea(corners.data(), t.data()));
+      bool alternative = false;
+      if (worst > kMaxOverlap * area) {
+        // Overlaps an accepted face: kept for M2 to decide unless it nearly repeats a face
+        // that is already a candidate.
+        bool duplicate = false;
+        for (const auto& k : out)
+          if (k.modelIndex == h.model && angleDiffDeg(k.rz, h.angleDeg, m.symmetryDeg()) < kDuplicateAngleDeg &&
+              std::hypot(k.x - grid_.centre(h.c, h.r).x, k.y - grid_.centre(h.c, h.r).y) <
+                  kDuplicateShift * std::min(m.sizeMm[0], m.sizeMm[1]))
+            duplicate = true;
+        if (duplicate) continue;
+        alternative = true;
+      } else {
+        taken_.push_back(corners);
+      }
+      Candidate cand;
+      cand.modelIndex = h.model;
+      const cv::Point2d xy = grid_.centre(h.c, h.r);
+      cand.x = xy.x;
+      cand.y = xy.y;
+      cand.rz = wrapAngleDeg(h.angleDeg, m.symmetryDeg());
+      cand.score = h.boundary;
+      cand.inside = h.inside;
+      cand.sizeScale = h.scale;
+      cand.layerZ = *layerZ_;
+      cand.z = faceHeight(h.c, h.r, h.angleDeg, w * 0.8, hh * 0.8);
+      cand.alternative = alternative;
+      out.push_back(cand);
+    }
+    if (taken_.size() == firstOfPass) break;
+    for (size_t i = firstOfPass; i < taken_.size(); ++i) {
+      std::array<cv::Point, 4> poly;
+      for (int k = 0; k < 4; ++k) poly[k] = cv::Point(cvRound(taken_[i][k].x), cvRound(taken_[i][k].y));
+      cv::fillConvexPoly(mask_, poly.data(), 4, cv::Scalar(0));
+    }
+    cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, k3);
+    if (cv::countNonZero(mask_) < 0.5 * minArea) break;
+  }
+}
+
+// Median height of the cells of the inner part of a face (NaN-free cells only).
+double ExtractStage::faceHeight(double c, double r, double angleDeg, double w, double h) const {
+  const double a = deg2rad(angleDeg), cs = std::cos(a), sn = std::sin(a);
+  samples_.clear();
+  const int nx = std::max(1, static_cast<int>(w)), ny = std::max(1, static_cast<int>(h));
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double x = (i + 0.5) * w / nx - w / 2, y = (j + 0.5) * h / ny - h / 2;
+      const int cc = static_cast<int>(std::lround(c + x * cs - y * sn)), rr = static_cast<int>(std::lround(r + x * sn + y * cs));
+      if (cc < 0 || rr < 0 || cc >= height_.cols || rr >= height_.rows) continue;
+      const float z = height_.at<float>(rr, cc);
+      if (std::isfinite(z) && std::abs(z - *layerZ_) <= params_.layerToleranceMm) samples_.push_back(z);
+    }
+  if (samples_.empty()) return *layerZ_;
+  std::nth_element(samples_.begin(), samples_.begin() + samples_.size() / 2, samples_.end());
+  return samples_[samples_.size() / 2];
 }
 
 }  // namespace pv

@@ -1,0 +1,154 @@
+#include "pipeline/extract/silhouette.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace pv::extract {
+
+double insideFraction(const cv::Mat& mask, double c, double r, double angleDeg, double w, double h) {
+  const double a = angleDeg * CV_PI / 180.0, cs = std::cos(a), sn = std::sin(a);
+  const int nx = std::max(1, static_cast<int>(std::floor(w))), ny = std::max(1, static_cast<int>(std::floor(h)));
+  int in = 0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double x = (i + 0.5) * w / nx - w / 2, y = (j + 0.5) * h / ny - h / 2;
+      const int cc = static_cast<int>(std::lround(c + x * cs - y * sn));
+      const int rr = static_cast<int>(std::lround(r + x * sn + y * cs));
+      if (cc >= 0 && rr >= 0 && cc < mask.cols && rr < mask.rows && mask.at<std::uint8_t>(rr, cc)) ++in;
+    }
+  return static_cast<double>(in) / (nx * ny);
+}
+
+void rectangleCorners(double c, double r, double angleDeg, double w, double h, cv::Point2f out[4]) {
+  const double a = angleDeg * CV_PI / 180.0, cs = std::cos(a), sn = std::sin(a);
+  const double xs[4] = {-w / 2, w / 2, w / 2, -w / 2}, ys[4] = {-h / 2, -h / 2, h / 2, h / 2};
+  for (int i = 0; i < 4; ++i)
+    out[i] = cv::Point2f(static_cast<float>(c + xs[i] * cs - ys[i] * sn), static_cast<float>(r + xs[i] * sn + ys[i] * cs));
+}
+
+double overlapArea(const cv::Point2f a[4], const cv::Point2f b[4]) {
+  cv::Point2f pa[4], pb[4];
+  std::copy(a, a + 4, pa);
+  std::copy(b, b + 4, pb);
+  cv::Mat inter;
+  const float area = cv::intersectConvexConvex(cv::_InputArray(pa, 4), cv::_InputArray(pb, 4), inter, true);
+  return area > 0 ? area : 0.0;
+}
+
+void SilhouetteSearch::configure(const std::vector<SilhouetteModel>& models, double coarseStepDeg, double fineStepDeg,
+                                 const std::vector<double>& scales) {
+  models_ = models;
+  coarseStep_ = coarseStepDeg;
+  fineStep_ = fineStepDeg;
+  scales_ = scales.empty() ? std::vector<double>{1.0} : scales;
+  outlines_.clear();
+  for (const SilhouetteModel& m : models_) {
+    Outline o;
+    contour::rectangleTemplate(m.lengthCells, m.widthCells, 1.0, 0.75, o.points);
+    for (auto& p : o.points) {  // the layer is the bright side of the mask: gradient points inward
+      p.nx = -p.nx;
+      p.ny = -p.ny;
+      p.code = contour::directionCode(p.nx, p.ny);
+    }
+    outlines_.push_back(std::move(o));
+  }
+}
+
+void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double minInside, std::vector<Hypothesis>& out) {
+  out.clear();
+  const cv::Rect box = cv::boundingRect(mask);
+  if (box.area() == 0 || models_.empty()) return;
+  contour::computeEdgeCodes(mask, 100.0f, false, gx_, gy_, codes_);
+  contour::dilateCodes(codes_, 1, dilated_);
+  contour::computeResponses(dilated_, rule_, responses_);
+  best_.create(box.size(), CV_32F);
+  best_.setTo(0);
+  bestAngle_.create(box.size(), CV_32S);
+  bestAngle_.setTo(-1);
+  // Coarse: every rotation at the nominal size; per cell the best (model, angle).
+  std::vector<int> angleCount(models_.size());
+  int code = 0;
+  for (size_t m = 0; m < models_.size(); ++m) {
+    const int n = std::max(1, static_cast<int>(std::lround(models_[m].periodDeg / coarseStep_)));
+    angleCount[m] = n;
+    const double k = static_cast<double>(outlines_[m].points.size());
+    for (int i = 0; i < n; ++i, ++code) {
+      contour::placeTemplate(outlines_[m].points, i * models_[m].periodDeg / n, 1.0, placed_);
+      contour::similarityMap(responses_, mask.rows, placed_, box, map_);
+      for (int r = 0; r < box.height; ++r) {
+        const std::uint16_t* s = map_.ptr<std::uint16_t>(r);
+        float* b = best_.ptr<float>(r);
+        int* ba = bestAngle_.ptr<int>(r);
+        for (int c = 0; c < box.width; ++c) {
+          const float v = static_cast<float>(s[c] / k);
+          if (v > b[c]) {
+            b[c] = v;
+            ba[c] = code;
+          }
+        }
+      }
+    }
+  }
+  // Local maxima of the coarse map, each refined over sizes, fine angles and +-1 cell.
+  const float floorScore = static_cast<float>(0.8 * minBoundary);
+  for (int r = 0; r < box.height; ++r)
+    for (int c = 0; c < box.width; ++c) {
+      const float v = best_.at<float>(r, c);
+      if (v < floorScore) continue;
+      bool isMax = true;
+      for (int dr = -1; dr <= 1 && isMax; ++dr)
+        for (int dc = -1; dc <= 1 && isMax; ++dc) {
+          const int rr = r + dr, cc = c + dc;
+          if ((!dr && !dc) || rr < 0 || cc < 0 || rr >= box.height || cc >= box.width) continue;
+          const float u = best_.at<float>(rr, cc);
+          // Plateaus keep their first cell in scan order only.
+          if (u > v || (u == v && (dr < 0 || (dr == 0 && dc < 0)))) isMax = false;
+        }
+      if (!isMax) continue;
+      int idx = bestAngle_.at<int>(r, c);
+      size_t m = 0;
+      while (idx >= angleCount[m]) idx -= angleCount[m++];
+      const double coarseAngle = idx * models_[m].periodDeg / angleCount[m];
+      Hypothesis h;
+      h.model = static_cast<int>(m);
+      // The dilated boundary makes the score flat over a small range of poses: take the centre
+      // of the plateau of the best score rather than its first sample.
+      double sc = 0, sr = 0, sa = 0, ss = 0;
+      int ties = 0;
+      for (double s : scales_)
+        for (double da = -coarseStep_ / 2; da <= coarseStep_ / 2 + 1e-9; da += fineStep_ / 2) {
+          contour::placeTemplate(outlines_[m].points, coarseAngle + da, s, placed_);
+          const double k = static_cast<double>(placed_.size());
+          for (int dr = -1; dr <= 1; ++dr)
+            for (int dc = -1; dc <= 1; ++dc) {
+              const double score =
+                  contour::similarityRef(dilated_, rule_, placed_, box.x + c + dc, box.y + r + dr) / k;
+              if (score > h.boundary + 1e-9) {
+                h.boundary = score;
+                sc = sr = sa = ss = 0;
+                ties = 0;
+              }
+              if (score >= h.boundary - 1e-9) {
+                sc += box.x + c + dc;
+                sr += box.y + r + dr;
+                sa += coarseAngle + da;
+                ss += s;
+                ++ties;
+              }
+            }
+        }
+      if (ties == 0) continue;
+      h.c = sc / ties;
+      h.r = sr / ties;
+      h.angleDeg = sa / ties;
+      h.scale = ss / ties;
+      if (h.boundary < minBoundary) continue;
+      const SilhouetteModel& sm = models_[m];
+      h.inside = insideFraction(mask, h.c, h.r, h.angleDeg, sm.lengthCells * h.scale, sm.widthCells * h.scale);
+      if (h.inside >= minInside) out.push_back(h);
+    }
+}
+
+}  // namespace pv::extract
