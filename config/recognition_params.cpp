@@ -1,5 +1,7 @@
 #include "config/recognition_params.h"
 
+#include <string>
+
 #include "config/yaml_reader.h"
 
 namespace pv {
@@ -24,6 +26,10 @@ PositionParams parsePositionParams(const MapReader& m) {
   p.minScore = m.number("min_score", p.minScore, 0.0, 1.0);
   p.dilation = m.integer("dilation", p.dilation, 0, 10);
   p.minContrast = m.number("min_contrast", p.minContrast, 0.0, 65535.0);
+  p.pixelMm = m.number("pixel_mm", p.pixelMm, 0.0, 50.0);
+  const std::string pol = m.choice("polarity", {"any", "bright", "dark"}, "any");
+  p.polarity = pol == "bright" ? EdgePolarity::kBrightFace : pol == "dark" ? EdgePolarity::kDarkFace : EdgePolarity::kAny;
+  p.maxOverlap = m.number("max_overlap", p.maxOverlap, 0.0, 1.0);
   m.finish();
   return p;
 }

@@ -1,1 +1,2 @@
-pv_add_library(pv_position SOURCES position.cpp DEPS pv_contour pv_extract pv_scene pv_config)
+# Precise positioning (M2) in a metric top view of the candidates' layer.
+pv_add_library(pv_position SOURCES top_view.cpp position.cpp DEPS pv_contour pv_extract pv_scene pv_config ${OpenCV_LIBS})

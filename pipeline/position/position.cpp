@@ -1,14 +1,295 @@
 #include "pipeline/position/position.h"
 
-namespace pv {
+#include <algorithm>
+#include <cmath>
 
-Expected<PositionStage> PositionStage::create(const StereoCalibration&, const std::vector<ModelConfig>&,
-                                              const PositionParams&) {
-  return PositionStage();
+#include <opencv2/imgproc.hpp>
+
+#include "common/angles.h"
+#include "pipeline/extract/silhouette.h"
+
+namespace pv {
+namespace {
+
+constexpr double kCoarseStepDeg = 1.0;  // rotation step of the coarse search
+constexpr double kFineStepDeg = 0.25;   // ... and of the fine one, over +-1 coarse step
+constexpr int kFineShiftPx = 2;         // fine translation window, +- full-resolution pixels
+constexpr double kMarginMm = 15;        // view border beyond the search window
+constexpr double kSameLayerMm = 30;     // candidates this close in height share one view
+constexpr int kMapStep = 8;             // lattice of exact projections in the view maps
+
+constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
+
+double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
+
+// Median gradient magnitude (sampled every 4th pixel of every 4th row; 1-level histogram).
+double medianMagnitude(const cv::Mat& gx, const cv::Mat& gy, std::vector<int>& hist) {
+  hist.assign(1024, 0);
+  int n = 0;
+  for (int y = 1; y < gx.rows - 1; y += 4) {
+    const float* px = gx.ptr<float>(y);
+    const float* py = gy.ptr<float>(y);
+    for (int x = 1; x < gx.cols - 1; x += 4) {
+      const int b = std::min(1023, static_cast<int>(std::hypot(px[x], py[x])));
+      ++hist[b];
+      ++n;
+    }
+  }
+  int acc = 0;
+  for (int b = 0; b < 1024; ++b)
+    if ((acc += hist[b]) * 2 >= n) return b + 0.5;
+  return 0;
 }
 
-Expected<void> PositionStage::position(const cv::Mat&, const std::vector<Candidate>&, std::vector<Detection>&) {
-  return fail(Errc::kInternal, "positioning stage not built yet");
+}  // namespace
+
+Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, const std::vector<ModelConfig>& models,
+                                              const PositionParams& params) {
+  if (models.empty()) return fail(Errc::kConfig, "positioning needs at least one model");
+  if (auto ok = calib.validate(); !ok) return std::unexpected(ok.error());
+  PositionStage s;
+  s.imageSize_ = calib.imageSize;
+  s.cam_.K = calib.K1;
+  s.cam_.D = calib.D1.clone();
+  s.cam_.robotToCam = calib.cameraToRobot.inv();
+  s.cam_.centreInRobot = cv::Point3d(calib.cameraToRobot(0, 3), calib.cameraToRobot(1, 3), calib.cameraToRobot(2, 3));
+  s.models_ = models;
+  s.params_ = params;
+  s.rule_ = contour::MatchRule{1, params.polarity == EdgePolarity::kAny};
+  // Templates have outward normals (a face darker than its border); a bright face flips them.
+  s.flipNormals_ = params.polarity == EdgePolarity::kBrightFace;
+  return s;
+}
+
+Expected<void> PositionStage::prepareGray(const cv::Mat& gray) {
+  if (gray.empty() || gray.channels() != 1 || (gray.depth() != CV_8U && gray.depth() != CV_16U))
+    return fail(Errc::kInvalidArgument, "gray image must be a non-empty 8- or 16-bit mono image");
+  if (gray.size() != imageSize_)
+    return fail(Errc::kCalibration, "gray image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
+                                        ", the calibration is for " + std::to_string(imageSize_.width) + "x" +
+                                        std::to_string(imageSize_.height));
+  if (gray.depth() == CV_8U) {
+    gray8_ = gray;
+  } else {
+    double mx = 0;
+    cv::minMaxLoc(gray, nullptr, &mx);
+    gray.convertTo(gray8_, CV_8U, mx > 0 ? 255.0 / mx : 1.0);
+  }
+  return {};
+}
+
+Expected<void> PositionStage::position(const cv::Mat& gray, const std::vector<Candidate>& candidates,
+                                       std::vector<Detection>& out) {
+  out.clear();
+  return positionMore(gray, candidates, out);
+}
+
+Expected<void> PositionStage::positionMore(const cv::Mat& gray, const std::vector<Candidate>& candidates,
+                                           std::vector<Detection>& inOut) {
+  if (auto ok = prepareGray(gray); !ok) return ok;
+  order_.clear();
+  for (const Candidate& c : candidates)
+    if (c.modelIndex >= 0 && c.modelIndex < static_cast<int>(models_.size())) order_.push_back(&c);
+  std::sort(order_.begin(), order_.end(), [](const Candidate* a, const Candidate* b) { return a->z > b->z; });
+  // One top view per group of candidates at about the same height.
+  for (size_t i = 0; i < order_.size();) {
+    group_.clear();
+    const double z0 = order_[i]->z;
+    while (i < order_.size() && z0 - order_[i]->z <= kSameLayerMm) group_.push_back(order_[i++]);
+    prepareView(group_);
+    for (const Candidate* c : group_) {
+      Detection d;
+      if (positionOne(*c, d)) inOut.push_back(d);
+    }
+  }
+  resolveOverlaps(inOut);
+  orderForPicking(inOut);
+  return {};
+}
+
+void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
+  double zsum = 0, lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const Candidate* c : group) {
+    const double r = faceDiagonal(models_[c->modelIndex]) / 2 + params_.searchMm + kMarginMm;
+    lo[0] = std::min(lo[0], c->x - r);
+    lo[1] = std::min(lo[1], c->y - r);
+    hi[0] = std::max(hi[0], c->x + r);
+    hi[1] = std::max(hi[1], c->y + r);
+    zsum += c->z;
+  }
+  top_.z = zsum / group.size();
+  const double distance = std::max(100.0, cam_.centreInRobot.z - top_.z);
+  top_.pxMm = params_.pixelMm > 0 ? params_.pixelMm : std::max(0.2, distance / cam_.K(0, 0));
+  top_.x0 = lo[0];
+  top_.y0 = lo[1];
+  // Bounded so that a wild candidate cannot demand a huge image.
+  top_.size = cv::Size(std::clamp(static_cast<int>((hi[0] - lo[0]) / top_.pxMm) + 1, 16, 4096),
+                       std::clamp(static_cast<int>((hi[1] - lo[1]) / top_.pxMm) + 1, 16, 4096));
+  position::topViewMaps(top_, cam_, kMapStep, mapx_, mapy_, obj_, img_);
+  cv::remap(gray8_, view_, mapx_, mapy_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  contour::computeEdgeCodes(view_, static_cast<float>(params_.minContrast), true, gx_, gy_, codes_);
+  // Sensor noise must not make edges everywhere: the threshold is at least a few times the
+  // typical gradient of the view, which flat faces dominate.
+  edgeThreshold_ = std::max(params_.minContrast, kNoiseFactor * medianMagnitude(gx_, gy_, hist_));
+  const auto thr = static_cast<float>(edgeThreshold_);
+  contour::computeEdgeCodes(view_, thr, true, gx_, gy_, codes_);
+  contour::dilateCodes(codes_, 1, dilated_);
+  cv::resize(view_, coarse_, cv::Size(view_.cols / 2, view_.rows / 2), 0, 0, cv::INTER_AREA);
+  contour::computeEdgeCodes(coarse_, static_cast<float>(0.5 * edgeThreshold_ + 0.5 * params_.minContrast), true, cgx_,
+                            cgy_, ccodes_);
+  contour::dilateCodes(ccodes_, params_.dilation, cdilated_);
+  contour::computeResponses(cdilated_, rule_, cresponses_);
+}
+
+bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
+  const ModelConfig& m = models_[cand.modelIndex];
+  const double px = top_.pxMm;
+  auto makeTemplate = [&](double unitMm, double spacingPx, std::vector<contour::ContourPoint>& t) {
+    contour::rectangleTemplate(m.sizeMm[0] / unitMm, m.sizeMm[1] / unitMm, spacingPx, 2.0, t);
+    if (flipNormals_)
+      for (auto& p : t) {
+        p.nx = -p.nx;
+        p.ny = -p.ny;
+        p.code = contour::directionCode(p.nx, p.ny);
+      }
+  };
+  makeTemplate(2 * px, 1.5, coarseTmpl_);
+  makeTemplate(px, 1.5, fineTmpl_);
+  // Coarse: S over the whole window at half resolution.
+  const cv::Point2d at = top_.toPixel(cand.x, cand.y);
+  const int half = static_cast<int>(std::ceil(params_.searchMm / (2 * px)));
+  const cv::Rect window(static_cast<int>(std::lround(at.x / 2)) - half, static_cast<int>(std::lround(at.y / 2)) - half,
+                        2 * half + 1, 2 * half + 1);
+  const int steps = static_cast<int>(std::ceil(params_.searchDeg / kCoarseStepDeg));
+  angleBest_.resize(2 * steps + 1);
+  angleAt_.resize(2 * steps + 1);
+  for (int k = -steps; k <= steps; ++k) {
+    contour::placeTemplate(coarseTmpl_, cand.rz + k * kCoarseStepDeg, 1.0, placed_);
+    contour::similarityMap(cresponses_, cdilated_.rows, placed_, window, map_);
+    cv::minMaxLoc(map_, nullptr, &angleBest_[k + steps], nullptr, &angleAt_[k + steps]);
+  }
+  // The middle of the run of angles that reach the maximum (dilation makes S flat near it).
+  const double best = *std::max_element(angleBest_.begin(), angleBest_.end());
+  int first = 0;
+  while (angleBest_[first] < best) ++first;
+  int last = first;
+  while (last + 1 < static_cast<int>(angleBest_.size()) && angleBest_[last + 1] >= best) ++last;
+  const int mid = (first + last) / 2;
+  const double bestAngle = cand.rz + (mid - steps) * kCoarseStepDeg;
+  const cv::Point bestAt = angleAt_[mid] + window.tl();
+  if (best <= 0) return false;
+  // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
+  double fineBest = -1, sx = 0, sy = 0, sa = 0;
+  int ties = 0;
+  for (double da = -1.5 * kCoarseStepDeg; da <= 1.5 * kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
+    contour::placeTemplate(fineTmpl_, bestAngle + da, 1.0, placed_);
+    for (int dy = -kFineShiftPx - 1; dy <= kFineShiftPx; ++dy)
+      for (int dx = -kFineShiftPx - 1; dx <= kFineShiftPx; ++dx) {
+        const int x = 2 * bestAt.x + dx, y = 2 * bestAt.y + dy;  // coarse pixel -> its fine block
+        const int s = contour::similarityRef(dilated_, rule_, placed_, x, y);
+        if (s > fineBest) {
+          fineBest = s;
+          sx = sy = sa = 0;
+          ties = 0;
+        }
+        if (s == fineBest) {
+          sx += x;
+          sy += y;
+          sa += bestAngle + da;
+          ++ties;
+        }
+      }
+  }
+  // True/false is decided at the coarse level, where area averaging has halved the noise.
+  const double score = best / static_cast<double>(coarseTmpl_.size());
+  if (getenv("PV_DEBUG")) fprintf(stderr, "cand %.1f %.1f %.1f coarse %.2f fine %.3f\n", cand.x, cand.y, cand.rz, best / coarseTmpl_.size(), score);
+  if (score < params_.minScore) return false;
+  contour::Pose2 pose{sx / ties, sy / ties, sa / ties};
+  contour::FitParams fp;
+  fp.minMagnitude = static_cast<float>(edgeThreshold_);
+  fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
+  fp.searchPx = 3;
+  const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
+  if (getenv("PV_DEBUG")) fprintf(stderr, "  S pose %.2f %.2f %.2f (coarse angle %.2f) fit %.2f %.2f %.2f inl %d/%zu rms %.2f\n", pose.x, pose.y, pose.angleDeg, bestAngle, fit.pose.x, fit.pose.y, fit.pose.angleDeg, fit.inliers, fineTmpl_.size(), fit.rmsPx);
+  // The fit refines; it may not wander off what S found.
+  if (fit.inliers >= static_cast<int>(0.5 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 4 &&
+      std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0)
+    pose = fit.pose;
+  toDetection(cand, pose, score, out);
+  return true;
+}
+
+void PositionStage::toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const {
+  const ModelConfig& m = models_[c.modelIndex];
+  // The edges were found on the plane of the view; the face lies on the same viewing ray at
+  // the candidate's own height.
+  const cv::Point2d onPlane = top_.toRobot(pose.x, pose.y);
+  const cv::Point3d C = cam_.centreInRobot;
+  const cv::Point3d P(onPlane.x, onPlane.y, top_.z);
+  const double t = std::abs(P.z - C.z) > 1e-6 ? (c.z - C.z) / (P.z - C.z) : 1.0;
+  const cv::Point3d face = C + t * (P - C);
+  out.model = m.name;
+  out.modelIndex = c.modelIndex;
+  out.score = score;
+  const double rz = pose.angleDeg;
+  const double a = deg2rad(rz), cs = std::cos(a), sn = std::sin(a);
+  const cv::Vec3d& g = m.graspOffsetMm;
+  out.x = face.x + g[0] * cs - g[1] * sn;
+  out.y = face.y + g[0] * sn + g[1] * cs;
+  out.z = face.z + g[2];
+  out.rz = wrapAngleDeg(rz + m.graspRzDeg, m.symmetryDeg());
+  const cv::Point2d uv = position::projectToImage(cam_, face);
+  const cv::Point2d tip = position::projectToImage(cam_, face + cv::Point3d(100 * cs, 100 * sn, 0));
+  out.u = uv.x;
+  out.v = uv.y;
+  out.imageAngle = rad2deg(std::atan2(-(tip.y - uv.y), tip.x - uv.x));  // counter-clockwise on screen
+}
+
+void PositionStage::resolveOverlaps(std::vector<Detection>& objects) {
+  std::stable_sort(objects.begin(), objects.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  found_.clear();
+  auto& kept = found_;
+  for (const Detection& d : objects) {
+    const ModelConfig& m = models_[d.modelIndex];
+    cv::Point2f a[4];
+    extract::rectangleCorners(d.x, d.y, d.rz - m.graspRzDeg, m.sizeMm[0], m.sizeMm[1], a);
+    const double area = m.sizeMm[0] * m.sizeMm[1];
+    bool clash = false;
+    for (const Detection& k : kept) {
+      const ModelConfig& mk = models_[k.modelIndex];
+      cv::Point2f b[4];
+      extract::rectangleCorners(k.x, k.y, k.rz - mk.graspRzDeg, mk.sizeMm[0], mk.sizeMm[1], b);
+      if (std::abs(k.z - d.z) < 0.5 * std::min(m.sizeMm[2], mk.sizeMm[2]) &&
+          extract::overlapArea(a, b) > params_.maxOverlap * std::min(area, mk.sizeMm[0] * mk.sizeMm[1]))
+        clash = true;
+    }
+    if (!clash) kept.push_back(d);
+  }
+  objects.swap(kept);
+}
+
+void PositionStage::orderForPicking(std::vector<Detection>& objects) const {
+  if (objects.empty()) return;
+  double minHeight = 1e300;
+  for (const auto& m : models_) minHeight = std::min(minHeight, m.sizeMm[2]);
+  std::sort(objects.begin(), objects.end(), [](const Detection& a, const Detection& b) { return a.z > b.z; });
+  // Layer index per object: a new layer starts where the height drops by half a model height.
+  std::vector<std::pair<int, size_t>> keyed;
+  int layer = 0;
+  for (size_t i = 0; i < objects.size(); ++i) {
+    if (i > 0 && objects[i - 1].z - objects[i].z > 0.5 * minHeight) ++layer;
+    keyed.emplace_back(layer, i);
+  }
+  std::vector<Detection> sorted;
+  sorted.reserve(objects.size());
+  std::stable_sort(keyed.begin(), keyed.end(), [&](const auto& a, const auto& b) {
+    if (a.first != b.first) return a.first < b.first;
+    const Detection &da = objects[a.second], &db = objects[b.second];
+    if (da.x + da.y != db.x + db.y) return da.x + da.y > db.x + db.y;
+    return da.x > db.x;
+  });
+  for (const auto& k : keyed) sorted.push_back(objects[k.second]);
+  objects.swap(sorted);
 }
 
 }  // namespace pv

@@ -2,6 +2,13 @@
 // Precise positioning (M2): contour templates (I_k, J_k, G_k) from the model geometry,
 // direction-coded dilated edge image of the gray image, similarity S(dx, dy, dtheta)
 // searched around each candidate, true/false by threshold, sub-pixel/sub-degree refinement.
+//
+// The search runs in a metric top view of the candidates' layer (pipeline/position/top_view.h):
+// the raw gray image undistorted and remapped through the homography of the plane z = layer
+// height, so the template is exactly the model's top face. Coarse S at half resolution over
+// the whole window, fine S at full resolution around its peak, then a least-squares fit of the
+// contour to the edges (contour::fitToEdges), x/y corrected along the viewing ray to the
+// candidate's own measured height.
 
 #include <vector>
 
@@ -11,21 +18,64 @@
 #include "config/calibration.h"
 #include "config/models.h"
 #include "config/recognition_params.h"
+#include "pipeline/contour/contour.h"
 #include "pipeline/extract/extract.h"
+#include "pipeline/position/top_view.h"
 #include "pipeline/scene.h"
 
 namespace pv {
 
+// One instance per thread; position() allocates nothing in steady state beyond growth of its
+// buffers. Detection::modelIndex is the index into the models given to create().
 class PositionStage {
  public:
+  // Errors: Errc::kConfig when no model is given, Errc::kCalibration for an invalid calibration.
   static Expected<PositionStage> create(const StereoCalibration& calib, const std::vector<ModelConfig>& models,
                                         const PositionParams& params);
   // gray: raw left image, projector off. Output: true objects in pick order.
+  // Errors: Errc::kCalibration when the image size differs from the calibration,
+  // Errc::kInvalidArgument for an empty or non-mono image.
   Expected<void> position(const cv::Mat& gray, const std::vector<Candidate>& candidates,
                           std::vector<Detection>& out);
+  // Positions more candidates of the same gray image and merges the true ones into `inOut`
+  // (an overlapping pair keeps the better one; pick order restored).
+  Expected<void> positionMore(const cv::Mat& gray, const std::vector<Candidate>& candidates,
+                              std::vector<Detection>& inOut);
+
+  // Pick order: higher layers first (top faces within half the smallest model height share a
+  // layer), within a layer by descending x + y, ties by descending x.
+  void orderForPicking(std::vector<Detection>& objects) const;
+
+  // The top view of the last layer searched, for tests and overlays.
+  const cv::Mat& lastView() const { return view_; }
 
  private:
   PositionStage() = default;
+  Expected<void> prepareGray(const cv::Mat& gray);
+  void prepareView(const std::vector<const Candidate*>& group);
+  bool positionOne(const Candidate& c, Detection& out);
+  void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
+  void resolveOverlaps(std::vector<Detection>& objects);
+
+  position::CameraModel cam_;
+  cv::Size imageSize_;
+  std::vector<ModelConfig> models_;
+  PositionParams params_;
+  contour::MatchRule rule_;
+  bool flipNormals_ = false;
+  position::TopView top_;
+  std::vector<contour::ContourPoint> fineTmpl_, coarseTmpl_;
+  std::vector<contour::PlacedPoint> placed_;
+  std::vector<cv::Point3d> obj_;
+  std::vector<cv::Point2d> img_;
+  std::vector<Detection> found_;
+  std::vector<const Candidate*> order_, group_;
+  std::vector<int> hist_;
+  std::vector<double> angleBest_;
+  std::vector<cv::Point> angleAt_;
+  double edgeThreshold_ = 0;
+  cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
+  cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, map_;
 };
 
 }  // namespace pv

@@ -1,1 +1,2 @@
-# Unit tests of position.
+# Unit tests of position: rendered gray images of a calibrated camera with known poses.
+pv_add_test(test_position SOURCES test_position.cpp DEPS pv_position)

@@ -1,0 +1,155 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/angles.h"
+#include "pipeline/position/position.h"
+
+namespace pv {
+namespace {
+
+struct Face {
+  double x, y, rz, z;
+  bool label = false;
+};
+
+// A distorted camera 2.6 m above the floor, tilted by 4 degrees, looking down.
+StereoCalibration makeCalibration() {
+  StereoCalibration c;
+  c.imageSize = cv::Size(640, 512);
+  c.K1 = cv::Matx33d(900, 0, 322.5, 0, 900, 251.0, 0, 0, 1);
+  c.K2 = c.K1;
+  c.D1 = (cv::Mat_<double>(1, 5) << -0.12, 0.06, 0.0008, -0.0005, 0);
+  c.T = cv::Vec3d(-665, 0, 0);
+  cv::Matx33d down(1, 0, 0, 0, -1, 0, 0, 0, -1);  // camera z = -robot z
+  cv::Matx33d tilt;
+  cv::Rodrigues(cv::Vec3d(deg2rad(4), deg2rad(-2), 0), tilt);
+  const cv::Matx33d R = down * tilt;
+  c.cameraToRobot = cv::Matx44d(R(0, 0), R(0, 1), R(0, 2), 40, R(1, 0), R(1, 1), R(1, 2), -25, R(2, 0), R(2, 1),
+                                R(2, 2), 2600, 0, 0, 0, 1);
+  return c;
+}
+
+// Renders faces at their heights (3x3 supersampled rays through the distorted lens).
+cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, double l, double w) {
+  const int ss = 2;
+  std::vector<cv::Point2f> px;
+  for (int v = 0; v < calib.imageSize.height; ++v)
+    for (int u = 0; u < calib.imageSize.width; ++u)
+      for (int j = 0; j < ss; ++j)
+        for (int i = 0; i < ss; ++i)
+          px.emplace_back(static_cast<float>(u + (i + 0.5) / ss - 0.5), static_cast<float>(v + (j + 0.5) / ss - 0.5));
+  std::vector<cv::Point2f> norm;
+  cv::undistortPoints(px, norm, calib.K1, calib.D1, cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 1e-9));
+  const cv::Matx44d& T = calib.cameraToRobot;
+  cv::Mat img(calib.imageSize, CV_32F, cv::Scalar(0));
+  cv::RNG rng(5);
+  for (size_t k = 0; k < norm.size(); ++k) {
+    const cv::Vec3d d(T(0, 0) * norm[k].x + T(0, 1) * norm[k].y + T(0, 2), T(1, 0) * norm[k].x + T(1, 1) * norm[k].y + T(1, 2),
+                      T(2, 0) * norm[k].x + T(2, 1) * norm[k].y + T(2, 2));
+    double value = 70;
+    double bestZ = -1e9;
+    for (const Face& f : faces) {
+      const double t = (f.z - T(2, 3)) / d[2];
+      const double x = T(0, 3) + t * d[0] - f.x, y = T(1, 3) + t * d[1] - f.y;
+      const double a = deg2rad(f.rz), u = x * std::cos(a) + y * std::sin(a), v = -x * std::sin(a) + y * std::cos(a);
+      if (std::abs(u) <= l / 2 && std::abs(v) <= w / 2 && f.z > bestZ) {
+        bestZ = f.z;
+        value = 185;
+        if (f.label && u > -60 && u < 60 && v > -40 && v < 20) value = 110;
+      }
+    }
+    const int idx = static_cast<int>(k) / (ss * ss);
+    img.at<float>(idx / calib.imageSize.width, idx % calib.imageSize.width) += static_cast<float>(value / (ss * ss));
+  }
+  cv::Mat noise(img.size(), CV_32F);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 2.0);
+  img += noise;
+  cv::Mat out;
+  img.convertTo(out, CV_8U);
+  return out;
+}
+
+ModelConfig boxModel() {
+  ModelConfig m;
+  m.name = "box";
+  m.sizeMm = cv::Vec3d(400, 300, 200);
+  return m;
+}
+
+TEST(Position, RecoversPoseSubPixelFromRoughCandidates) {
+  const StereoCalibration calib = makeCalibration();
+  const std::vector<Face> faces = {{-230.4, -165.2, 3.7, 344, true}, {190.6, -150.9, -2.2, 344, false},
+                                   {-205.3, 205.8, 88.6, 344, true}, {215.1, 175.5, 1.3, 346, false}};
+  const cv::Mat gray = render(calib, faces, 400, 300);
+  if (getenv("PV_DEBUG")) cv::imwrite("/tmp/pos_gray.png", gray);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Candidate> cands;
+  for (size_t i = 0; i < faces.size(); ++i) {
+    const Face& f = faces[i];
+    Candidate c;
+    c.x = f.x + (i % 2 ? 17 : -12);
+    c.y = f.y + (i % 2 ? -9 : 14);
+    c.rz = wrapAngleDeg(f.rz + (i % 2 ? 3.5 : -2.5), 180);
+    c.z = f.z;
+    c.layerZ = 344;
+    cands.push_back(c);
+  }
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, cands, out));
+  if (getenv("PV_DEBUG")) cv::imwrite("/tmp/pos_view.png", stage->lastView());
+  ASSERT_EQ(out.size(), faces.size());
+  for (const Face& f : faces) {
+    const Detection* hit = nullptr;
+    for (const Detection& d : out)
+      if (std::hypot(d.x - f.x, d.y - f.y) < 10) hit = &d;
+    ASSERT_NE(hit, nullptr) << f.x << ", " << f.y;
+    EXPECT_NEAR(hit->x, f.x, 0.6);
+    EXPECT_NEAR(hit->y, f.y, 0.6);
+    EXPECT_LT(angleDiffDeg(hit->rz, f.rz, 180), 0.15);
+    EXPECT_NEAR(hit->z, f.z, 1e-6);
+    EXPECT_GT(hit->score, 0.8);
+    EXPECT_GT(hit->u, 0);
+    EXPECT_LT(hit->u, 640);
+  }
+  // Pick order: descending x + y within the layer.
+  for (size_t i = 1; i < out.size(); ++i) EXPECT_GE(out[i - 1].x + out[i - 1].y, out[i].x + out[i].y);
+}
+
+TEST(Position, RejectsCandidatesWithoutAFaceAndKeepsTheBetterOfAnOverlap) {
+  const StereoCalibration calib = makeCalibration();
+  const std::vector<Face> faces = {{-100, -50, 10, 344, true}};
+  const cv::Mat gray = render(calib, faces, 400, 300);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Candidate> cands(3);
+  cands[0] = Candidate{0, -95, -45, 344, 12};       // the face
+  cands[1] = Candidate{0, -110, -40, 344, 100};     // same place, rotated by 90 degrees: false
+  cands[2] = Candidate{0, 350, 250, 344, 0};        // empty floor
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, cands, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, -100, 0.6);
+  EXPECT_NEAR(out[0].rz, 10, 0.15);
+}
+
+TEST(Position, ErrorsNameTheImageSize) {
+  const StereoCalibration calib = makeCalibration();
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Detection> out;
+  const auto r = stage->position(cv::Mat::zeros(100, 120, CV_8U), {}, out);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::kCalibration);
+  EXPECT_NE(r.error().message.find("120x100"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pv
