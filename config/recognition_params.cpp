@@ -30,6 +30,7 @@ PositionParams parsePositionParams(const MapReader& m) {
   const std::string pol = m.choice("polarity", {"any", "bright", "dark"}, "any");
   p.polarity = pol == "bright" ? EdgePolarity::kBrightFace : pol == "dark" ? EdgePolarity::kDarkFace : EdgePolarity::kAny;
   p.maxOverlap = m.number("max_overlap", p.maxOverlap, 0.0, 1.0);
+  p.oneModelPerLayer = m.boolean("one_model_per_layer", p.oneModelPerLayer);
   m.finish();
   return p;
 }

@@ -27,6 +27,7 @@ struct PositionParams {
   double pixelMm = 0;          // top-view resolution; 0: the camera's own at the layer height
   EdgePolarity polarity = EdgePolarity::kAny;  // is the top face brighter or darker than its border
   double maxOverlap = 0.1;     // share of a face that may overlap a better detection
+  bool oneModelPerLayer = true;  // a layer holds one model: the one that explains it best
 };
 
 ExtractParams parseExtractParams(const MapReader& m);

@@ -1,5 +1,6 @@
 #include "pipeline/detector.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace pv {
@@ -11,22 +12,31 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position)
-    : range_(std::move(range)), extract_(std::move(extract)), position_(std::move(position)) {}
+Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<int> cellIndex)
+    : range_(std::move(range)),
+      extract_(std::move(extract)),
+      position_(std::move(position)),
+      cellIndex_(std::move(cellIndex)) {}
 
 Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, const StereoCalibration& calib,
                                                      const JobConfig& job) {
   std::vector<ModelConfig> models;
-  for (const auto& m : cell.models)
-    if (job.models.empty() || std::find(job.models.begin(), job.models.end(), m.name) != job.models.end())
+  std::vector<int> index;
+  for (size_t i = 0; i < cell.models.size(); ++i) {
+    const auto& m = cell.models[i];
+    if (job.models.empty() || std::find(job.models.begin(), job.models.end(), m.name) != job.models.end()) {
       models.push_back(m);
+      index.push_back(static_cast<int>(i));
+    }
+  }
   auto range = RangeStage::create(calib, cell.range);
   if (!range) return std::unexpected(range.error());
   auto extract = ExtractStage::create(calib, models, cell.extract);
   if (!extract) return std::unexpected(extract.error());
   auto position = PositionStage::create(calib, models, cell.position);
   if (!position) return std::unexpected(position.error());
-  return std::unique_ptr<Detector>(new Detector(std::move(*range), std::move(*extract), std::move(*position)));
+  return std::unique_ptr<Detector>(
+      new Detector(std::move(*range), std::move(*extract), std::move(*position), std::move(index)));
 }
 
 Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray) {
@@ -42,8 +52,45 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
   t = std::chrono::steady_clock::now();
   if (auto ok = position_.position(gray, candidates_, result.objects); !ok) return std::unexpected(ok.error());
   result.timing.positionMs = msSince(t);
+  for (int round = 0; round < kResidualRounds && !result.objects.empty(); ++round) {
+    found_.clear();
+    for (const Detection& d : result.objects) {
+      Candidate c;
+      c.modelIndex = d.modelIndex;
+      c.x = d.x;
+      c.y = d.y;
+      c.z = d.z;
+      c.rz = d.rz;
+      found_.push_back(c);
+    }
+    t = std::chrono::steady_clock::now();
+    if (auto ok = extract_.extractResidual(found_, candidates_); !ok) return std::unexpected(ok.error());
+    result.timing.extractMs += msSince(t);
+    if (candidates_.empty()) break;
+    result.candidates += static_cast<int>(candidates_.size());
+    const size_t before = result.objects.size();
+    t = std::chrono::steady_clock::now();
+    if (auto ok = position_.positionMore(gray, candidates_, result.objects); !ok) return std::unexpected(ok.error());
+    result.timing.positionMs += msSince(t);
+    if (result.objects.size() <= before) break;
+  }
+  for (Detection& d : result.objects) d.modelIndex = cellIndex_[d.modelIndex];
   result.timing.totalMs = msSince(t0);
   return result;
+}
+
+Expected<LoadedCell> loadDetector(const std::filesystem::path& configFile) {
+  LoadedCell out;
+  auto cell = loadCellConfig(configFile);
+  if (!cell) return std::unexpected(cell.error());
+  out.cell = std::move(*cell);
+  auto calib = loadCalibration(out.cell.calibrationPath);
+  if (!calib) return std::unexpected(calib.error());
+  out.calib = *calib;
+  auto det = Detector::create(out.cell, out.calib, out.cell.jobs.front());
+  if (!det) return std::unexpected(det.error());
+  out.detector = std::move(*det);
+  return out;
 }
 
 }  // namespace pv

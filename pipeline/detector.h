@@ -1,8 +1,16 @@
 #pragma once
 // The depalletizing recognition of one scene, stage after stage on the calling thread: the
 // CLI's detect/eval use it as is; the daemon runs the same three stages on three threads.
+//
+// After the first positioning, the part of the top layer that no confirmed object explains
+// is searched again (ExtractStage::extractResidual, then PositionStage::positionMore): boxes
+// inside a blob of touching boxes have no boundary of their own in the range image until
+// their neighbours are known. A daemon that runs the stages on separate threads gets the
+// same result by running those two calls on the positioning thread.
 
+#include <filesystem>
 #include <memory>
+#include <string>
 
 #include <opencv2/core.hpp>
 
@@ -23,15 +31,29 @@ class Detector {
                                                     const JobConfig& job);
 
   // left/right: projector on; gray: projector off; raw images of the calibrated size.
+  // Detection::modelIndex is the index in CellConfig::models.
   Expected<SceneResult> detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray);
 
+  // Rounds of residual search after the first positioning (0 disables it).
+  static constexpr int kResidualRounds = 3;
+
  private:
-  Detector(RangeStage range, ExtractStage extract, PositionStage position);
+  Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<int> cellIndex);
   RangeStage range_;
   ExtractStage extract_;
   PositionStage position_;
+  std::vector<int> cellIndex_;  // stage model index -> CellConfig::models index
   RangeImage rangeImage_;
-  std::vector<Candidate> candidates_;
+  std::vector<Candidate> candidates_, found_;
 };
+
+// Loads the cell config and its calibration and builds the detector of the default job (the
+// first one). Errors name the file and key (Errc::kConfig, Errc::kCalibration).
+struct LoadedCell {
+  CellConfig cell;
+  StereoCalibration calib;
+  std::unique_ptr<Detector> detector;
+};
+Expected<LoadedCell> loadDetector(const std::filesystem::path& configFile);
 
 }  // namespace pv

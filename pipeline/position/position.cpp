@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include <opencv2/imgproc.hpp>
 
@@ -18,6 +20,9 @@ constexpr double kMarginMm = 15;        // view border beyond the search window
 constexpr double kSameLayerMm = 30;     // candidates this close in height share one view
 constexpr int kMapStep = 8;             // lattice of exact projections in the view maps
 
+constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (box jitter) ...
+constexpr int kSeamShiftPx = 4;         // ... and shift this far
+constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
@@ -215,8 +220,62 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   if (fit.inliers >= static_cast<int>(0.5 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 4 &&
       std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0)
     pose = fit.pose;
+  if (isSplit(cand.modelIndex, pose)) return false;
   toDetection(cand, pose, score, out);
   return true;
+}
+
+// Support of a straight line segment in the dilated code image: the best fraction of its
+// samples that hold an edge across it, over small shifts and turns (neighbours are jittered).
+double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b) const {
+  const cv::Point2d mid = 0.5 * (a + b), half = 0.5 * (b - a);
+  const double len = 2 * std::hypot(half.x, half.y);
+  const int n = std::max(4, static_cast<int>(len / 2));
+  const contour::MatchRule anyPolarity{1, true};
+  double best = 0;
+  for (double turn = -kSeamTurnDeg; turn <= kSeamTurnDeg + 1e-9; turn += 1.0) {
+    const double t = deg2rad(turn), c = std::cos(t), s = std::sin(t);
+    const cv::Point2d h(half.x * c - half.y * s, half.x * s + half.y * c);
+    const cv::Point2d dir = h * (1.0 / std::hypot(h.x, h.y)), normal(-dir.y, dir.x);
+    const std::uint8_t accept = anyPolarity.accept(contour::directionCode(static_cast<float>(normal.x), static_cast<float>(normal.y)));
+    for (int off = -kSeamShiftPx; off <= kSeamShiftPx; ++off) {
+      int hits = 0;
+      for (int k = 0; k < n; ++k) {
+        const double f = 0.8 * (2.0 * (k + 0.5) / n - 1.0);  // the inner 80 % of the segment
+        const cv::Point2d p = mid + f * h + off * normal;
+        const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+        if (x >= 0 && y >= 0 && x < dilated_.cols && y < dilated_.rows && (dilated_.at<std::uint8_t>(y, x) & accept)) ++hits;
+      }
+      best = std::max(best, static_cast<double>(hits) / n);
+    }
+  }
+  return best;
+}
+
+// Whether the face at `pose` (view pixels) is really smaller models side by side: for every
+// smaller model whose faces tile this one, every dividing line of the tiling shows a seam.
+bool PositionStage::isSplit(int model, const contour::Pose2& pose) const {
+  const ModelConfig& a = models_[model];
+  const double L = a.sizeMm[0] / top_.pxMm, W = a.sizeMm[1] / top_.pxMm;
+  const double ang = deg2rad(pose.angleDeg), c = std::cos(ang), s = std::sin(ang);
+  auto toView = [&](double x, double y) { return cv::Point2d(pose.x + x * c - y * s, pose.y + x * s + y * c); };
+  for (size_t bi = 0; bi < models_.size(); ++bi) {
+    const ModelConfig& b = models_[bi];
+    if (static_cast<int>(bi) == model || b.sizeMm[0] * b.sizeMm[1] >= a.sizeMm[0] * a.sizeMm[1]) continue;
+    for (int turn = 0; turn < 2; ++turn) {
+      const double bl = (turn ? b.sizeMm[1] : b.sizeMm[0]) / top_.pxMm, bw = (turn ? b.sizeMm[0] : b.sizeMm[1]) / top_.pxMm;
+      const double kx = L / bl, ky = W / bw;
+      const int nx = static_cast<int>(std::lround(kx)), ny = static_cast<int>(std::lround(ky));
+      if (nx < 1 || ny < 1 || nx * ny < 2 || std::abs(kx - nx) > 0.05 * nx || std::abs(ky - ny) > 0.05 * ny) continue;
+      double weakest = 1;
+      for (int i = 1; i < nx; ++i)
+        weakest = std::min(weakest, lineSupport(toView(-L / 2 + i * L / nx, -W / 2), toView(-L / 2 + i * L / nx, W / 2)));
+      for (int j = 1; j < ny; ++j)
+        weakest = std::min(weakest, lineSupport(toView(-L / 2, -W / 2 + j * W / ny), toView(L / 2, -W / 2 + j * W / ny)));
+      if (weakest >= kSeamSupport) return true;
+    }
+  }
+  return false;
 }
 
 void PositionStage::toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const {
@@ -245,27 +304,63 @@ void PositionStage::toDetection(const Candidate& c, const contour::Pose2& pose, 
   out.imageAngle = rad2deg(std::atan2(-(tip.y - uv.y), tip.x - uv.x));  // counter-clockwise on screen
 }
 
-void PositionStage::resolveOverlaps(std::vector<Detection>& objects) {
+// Greedy by score within one model: a face that overlaps a better one of the same layer goes.
+void PositionStage::keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const {
   std::stable_sort(objects.begin(), objects.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
-  found_.clear();
-  auto& kept = found_;
+  kept.clear();
   for (const Detection& d : objects) {
     const ModelConfig& m = models_[d.modelIndex];
     cv::Point2f a[4];
     extract::rectangleCorners(d.x, d.y, d.rz - m.graspRzDeg, m.sizeMm[0], m.sizeMm[1], a);
-    const double area = m.sizeMm[0] * m.sizeMm[1];
     bool clash = false;
     for (const Detection& k : kept) {
       const ModelConfig& mk = models_[k.modelIndex];
       cv::Point2f b[4];
       extract::rectangleCorners(k.x, k.y, k.rz - mk.graspRzDeg, mk.sizeMm[0], mk.sizeMm[1], b);
       if (std::abs(k.z - d.z) < 0.5 * std::min(m.sizeMm[2], mk.sizeMm[2]) &&
-          extract::overlapArea(a, b) > params_.maxOverlap * std::min(area, mk.sizeMm[0] * mk.sizeMm[1]))
+          extract::overlapArea(a, b) > params_.maxOverlap * std::min(m.sizeMm[0] * m.sizeMm[1], mk.sizeMm[0] * mk.sizeMm[1]))
         clash = true;
     }
     if (!clash) kept.push_back(d);
   }
-  objects.swap(kept);
+}
+
+// Overlapping detections cannot both be true. With one model per layer (the cell's rule), the
+// layer goes to the model whose confirmed faces explain it best (sum of score x face area):
+// a smaller model fits inside bigger faces where print completes its outline, and bigger
+// faces made of smaller boxes side by side were already rejected by their seams (isSplit).
+void PositionStage::resolveOverlaps(std::vector<Detection>& objects) {
+  if (!params_.oneModelPerLayer || models_.size() < 2) {
+    keepBest(objects, found_);
+    objects.swap(found_);
+    return;
+  }
+  double minHeight = 1e300;
+  for (const auto& m : models_) minHeight = std::min(minHeight, m.sizeMm[2]);
+  std::sort(objects.begin(), objects.end(), [](const Detection& a, const Detection& b) { return a.z > b.z; });
+  result_.clear();
+  for (size_t i = 0; i < objects.size();) {
+    size_t j = i + 1;
+    while (j < objects.size() && objects[j - 1].z - objects[j].z <= 0.5 * minHeight) ++j;
+    double bestQ = -1;
+    best_.clear();
+    for (size_t m = 0; m < models_.size(); ++m) {
+      perModel_.clear();
+      for (size_t k = i; k < j; ++k)
+        if (objects[k].modelIndex == static_cast<int>(m)) perModel_.push_back(objects[k]);
+      if (perModel_.empty()) continue;
+      keepBest(perModel_, found_);
+      double q = 0;
+      for (const Detection& d : found_) q += d.score * models_[m].sizeMm[0] * models_[m].sizeMm[1];
+      if (q > bestQ) {
+        bestQ = q;
+        best_ = found_;
+      }
+    }
+    result_.insert(result_.end(), best_.begin(), best_.end());
+    i = j;
+  }
+  objects.swap(result_);
 }
 
 void PositionStage::orderForPicking(std::vector<Detection>& objects) const {

@@ -56,6 +56,9 @@ class PositionStage {
   bool positionOne(const Candidate& c, Detection& out);
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
+  void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const;
+  double lineSupport(cv::Point2d a, cv::Point2d b) const;
+  bool isSplit(int model, const contour::Pose2& pose) const;
 
   position::CameraModel cam_;
   cv::Size imageSize_;
@@ -68,7 +71,7 @@ class PositionStage {
   std::vector<contour::PlacedPoint> placed_;
   std::vector<cv::Point3d> obj_;
   std::vector<cv::Point2d> img_;
-  std::vector<Detection> found_;
+  std::vector<Detection> found_, result_, best_, perModel_;
   std::vector<const Candidate*> order_, group_;
   std::vector<int> hist_;
   std::vector<double> angleBest_;
