@@ -41,7 +41,7 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
     for (int x = 0; x < left16.cols; ++x) {
       const short d = left16.at<short>(y, x);
       if (d == invalid16) continue;
-      const int xr = static_cast<int>(std::floor(x - d / 16.0 + 0.5));
+      const int xr = x - static_cast<int>(std::floor(d / 16.0 + 0.5));
       bool ok = xr >= 0 && xr < left16.cols;
       if (ok && xr >= rightKnownEnd) continue;
       if (ok) {
@@ -67,6 +67,16 @@ size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::
     }
   }
   return valid;
+}
+
+size_t countFinite(const cv::Mat& f32) {
+  CV_Assert(f32.type() == CV_32FC1);
+  size_t n = 0;
+  for (int y = 0; y < f32.rows; ++y) {
+    const float* p = f32.ptr<float>(y);
+    for (int x = 0; x < f32.cols; ++x) n += !std::isnan(p[x]);
+  }
+  return n;
 }
 
 void disparityToPoints(const cv::Mat& disp, const PointsGeometry& g, cv::Mat& points) {

@@ -15,7 +15,7 @@ namespace pv {
 void toEightBit(const cv::Mat& src, double fullScale, cv::Mat& dst);
 
 // Left-right consistency: a left disparity d at (x, y) survives when the right disparity at
-// (x - d, y) differs from d by at most maxDiff16 (1/16 px); otherwise it becomes invalid16.
+// (x - round(d), y) (halves up) differs from d by at most maxDiff16 (1/16 px); otherwise it becomes invalid16.
 // Both CV_16SC1 of the same size, right disparities indexed by right-image pixels. Right
 // pixels at x >= rightKnownEnd had no disparity computed (the matcher's blind band of the
 // right view): a left disparity landing there is kept.
@@ -26,6 +26,9 @@ void leftRightCheckReference(cv::Mat& left16, const cv::Mat& right16, int maxDif
 // Fixed point -> pixels plus `offset`; entries below minValid16 (invalid16 and the
 // matcher's own marks) become NaN. dst: CV_32FC1 of src's size. Returns the valid count.
 size_t disparityToFloat(const cv::Mat& src16, int minValid16, float offset, cv::Mat& dst);
+
+// Number of non-NaN entries of a CV_32FC1 image.
+size_t countFinite(const cv::Mat& f32);
 
 // Rectified-grid geometry of the points kernel: P = the grid's projection (P1Low), baseline
 // in mm, R1 the rectified <- raw rotation. A cell (u, v) with disparity d has the rectified
