@@ -128,8 +128,12 @@ Expected<int> PlcServer::start() {
                                                    kPlcRegisterCount));
   if (!s.ctx || !s.mapping) return fail(Errc::kIo, "libmodbus: cannot create context");
   const auto us = std::chrono::duration_cast<std::chrono::microseconds>(s.options.indicationTimeout);
-  modbus_set_indication_timeout(s.ctx.get(), static_cast<std::uint32_t>(us.count() / 1000000),
-                                static_cast<std::uint32_t>(us.count() % 1000000));
+  // The indication timeout bounds the wait for a request's first byte, the byte timeout the
+  // gaps inside it: together they bound how long one PLC's half-sent frame holds the loop.
+  const auto sec = static_cast<std::uint32_t>(us.count() / 1000000);
+  const auto usec = static_cast<std::uint32_t>(us.count() % 1000000);
+  modbus_set_indication_timeout(s.ctx.get(), sec, usec);
+  modbus_set_byte_timeout(s.ctx.get(), sec, usec);
   auto fd = listenTcp(s.options.address, s.options.port, 16);
   if (!fd) return std::unexpected(Error{fd.error().code, "Modbus port: " + fd.error().message});
   s.listenFd = std::move(*fd);
