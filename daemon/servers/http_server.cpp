@@ -90,7 +90,7 @@ Expected<int> HttpServer::start() {
     s.port = s.options.port;
   }
   if (s.port <= 0)
-    return fail(Errc::kIo, "HTTP: cannot bind " + s.options.address + ":" + std::to_string(s.options.port));
+    return fail(Errc::kIo, "HTTP server (daemon.http_address, http_port): cannot bind " + s.options.address + ":" + std::to_string(s.options.port));
   s.started = true;
   s.thread = std::thread([&s] { s.server.listen_after_bind(); });
   // stop() only reaches a server whose loop is running: wait for it, so that a stop() right

@@ -135,7 +135,7 @@ Expected<int> PlcServer::start() {
   modbus_set_indication_timeout(s.ctx.get(), sec, usec);
   modbus_set_byte_timeout(s.ctx.get(), sec, usec);
   auto fd = listenTcp(s.options.address, s.options.port, 16);
-  if (!fd) return std::unexpected(Error{fd.error().code, "Modbus port: " + fd.error().message});
+  if (!fd) return std::unexpected(Error{fd.error().code, "PLC server (daemon.modbus_address, modbus_port): " + fd.error().message});
   s.listenFd = std::move(*fd);
   s.boundPortValue = boundPort(s.listenFd.get());
   s.started = true;

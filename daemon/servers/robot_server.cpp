@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <list>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "daemon/servers/metrics_text.h"
@@ -80,12 +81,12 @@ Expected<int> RobotServer::start() {
   s.allow = std::move(*allow);
   if (s.wake.fd() < 0) return fail(Errc::kIo, "eventfd failed");
   auto text = listenTcp(s.options.address, s.options.port);
-  if (!text) return std::unexpected(Error{text.error().code, "robot port: " + text.error().message});
+  if (!text) return std::unexpected(Error{text.error().code, "robot server (daemon.tcp_address, tcp_port): " + text.error().message});
   s.textListen = std::move(*text);
   s.textPort = boundPort(s.textListen.get());
   if (s.options.urPort >= 0) {
     auto ur = listenTcp(s.options.address, s.options.urPort);
-    if (!ur) return std::unexpected(Error{ur.error().code, "UR port: " + ur.error().message});
+    if (!ur) return std::unexpected(Error{ur.error().code, "robot UR listener (daemon.tcp_address, ur_port): " + ur.error().message});
     s.urListen = std::move(*ur);
     s.urPortBound = boundPort(s.urListen.get());
   }
@@ -154,12 +155,21 @@ void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
   Connection& c = connections.emplace_back();
   c.fd = std::move(fd);
   c.ur = ur;
-  c.thread = std::thread([this, &c] {
-    serve(c);
+  try {
+    c.thread = std::thread([this, &c] {
+      serve(c);
+      c.fd.reset();
+      active.fetch_sub(1);
+      c.finished = true;
+    });
+  } catch (const std::system_error&) {  // out of threads: refuse this one, keep serving
+    count(counters.errors[static_cast<int>(ProtoCode::kInternal)]);
+    sendAll(c.fd.get(), formatError({ProtoCode::kInternal, "cannot start a connection thread"},
+                                    RobotCommand::kUnknown, ReplyStyle{}));
     c.fd.reset();
     active.fetch_sub(1);
     c.finished = true;
-  });
+  }
 }
 
 void RobotServer::Impl::reapFinished() {

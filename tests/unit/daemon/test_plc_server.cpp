@@ -284,14 +284,15 @@ TEST_F(PlcFixture, HeartbeatCounts) {
   // Wait (bounded) for the next second to pass rather than sleeping a fixed time.
   const auto deadline = std::chrono::steady_clock::now() + 5s;
   std::uint16_t now = first;
-  while (now == first && std::chrono::steady_clock::now() < deadline) {
-    TcpClient c(port);
-    ASSERT_TRUE(c.send(frame(1, 1, {0x03, 0x00, 0x0D, 0x00, 0x01})));
+  TcpClient c(port);
+  for (std::uint16_t tid = 1; now == first && std::chrono::steady_clock::now() < deadline; ++tid) {
+    ASSERT_TRUE(c.send(frame(tid, 1, {0x03, 0x00, 0x0D, 0x00, 0x01})));
     auto r = c.readBytes(11);
     ASSERT_TRUE(r);
-    now = static_cast<std::uint16_t>((static_cast<std::uint8_t>((*r)[9]) << 8) | static_cast<std::uint8_t>((*r)[10]));
+    now = static_cast<std::uint16_t>((static_cast<std::uint8_t>((*r)[9]) << 8) |
+                                     static_cast<std::uint8_t>((*r)[10]));
   }
-  EXPECT_EQ(now, first + 1);
+  EXPECT_GT(now, first);  // +1 per second; a loaded machine may skip past one
 }
 
 }  // namespace

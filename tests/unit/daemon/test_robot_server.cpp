@@ -133,6 +133,27 @@ TEST_F(Fixture, WaitingGetIsAnsweredWhenTheResultArrives) {
   EXPECT_EQ(robot.readLine(), "OK,1,0,box,1.000,2.000,3.000,4.000,0.500\r\n");
 }
 
+TEST_F(Fixture, GetTimesOutWithoutConsuming) {
+  startServer();
+  TcpClient robot(port);
+  EXPECT_EQ(robot.request("TRIGGER"), "OK,1\r\n");
+  EXPECT_EQ(robot.request("GET,250"), "ERR,5,TIMEOUT,result not ready\r\n");
+  EXPECT_EQ(robot.request("GET_ALL,150"), "ERR,5,TIMEOUT,result not ready\r\n");
+  cell.publish({test::object("box", 0, 1, 2, 3, 4, 0.5)});
+  EXPECT_EQ(robot.request("GET,250"), "OK,1,0,box,1.000,2.000,3.000,4.000,0.500\r\n");
+}
+
+TEST_F(Fixture, BusyPortFailsStartNamingTheKey) {
+  startServer();
+  auto o = localOptions();
+  o.port = port;
+  RobotServer second(cell, o);
+  auto p = second.start();
+  ASSERT_FALSE(p);
+  EXPECT_EQ(p.error().code, Errc::kIo);
+  EXPECT_NE(p.error().message.find("tcp_port"), std::string::npos) << p.error().message;
+}
+
 TEST_F(Fixture, BlockedGetNeverStallsAnotherClient) {
   startServer();
   TcpClient robot(port), other(port);
