@@ -41,7 +41,7 @@ struct HttpServer::Impl {
 
   CellService& cell;
   HttpServerOptions options;
-  AllowList allow;
+  SharedAllowList allow;
   httplib::Server server;
   std::thread thread;
   int port = -1;
@@ -60,7 +60,7 @@ Expected<int> HttpServer::start() {
   if (s.started) return fail(Errc::kState, "HTTP server already started");
   auto allow = AllowList::parse(s.options.allowClients);
   if (!allow) return std::unexpected(allow.error());
-  s.allow = std::move(*allow);
+  s.allow.replace(std::move(*allow));
   s.server.set_pre_routing_handler([&s](const httplib::Request& req, httplib::Response& res) {
     if (s.allow.allows(req.remote_addr)) return httplib::Server::HandlerResponse::Unhandled;
     s.refused.fetch_add(1, std::memory_order_relaxed);
@@ -110,6 +110,13 @@ void HttpServer::stop() {
   s.stopped = true;
   s.server.stop();
   if (s.thread.joinable()) s.thread.join();
+}
+
+Expected<void> HttpServer::setAllowClients(const std::vector<std::string>& entries) {
+  auto list = AllowList::parse(entries);
+  if (!list) return std::unexpected(list.error());
+  impl_->allow.replace(std::move(*list));
+  return {};
 }
 
 }  // namespace pv

@@ -40,6 +40,9 @@ class HttpServer {
   Expected<int> start();
   int port() const;
   void stop();  // idempotent
+  // Replaces the allow-list (SIGHUP reload) without touching open connections; new
+  // connections are checked against it. Errors: kConfig naming the bad entry (the old list stays).
+  Expected<void> setAllowClients(const std::vector<std::string>& entries);
 
  private:
   struct Impl;

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -62,6 +63,24 @@ class AllowList {
     int prefix = 0;                      // leading bits that must match
   };
   std::vector<Entry> entries_;
+};
+
+// An AllowList that a reload may replace while server threads consult it.
+class SharedAllowList {
+ public:
+  void replace(AllowList list) {
+    std::lock_guard lock(mutex_);
+    list_ = std::move(list);
+  }
+  template <class Address>
+  bool allows(const Address& a) const {
+    std::lock_guard lock(mutex_);
+    return list_.allows(a);
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  AllowList list_;
 };
 
 bool setNonBlocking(int fd, bool on);

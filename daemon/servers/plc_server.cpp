@@ -84,7 +84,7 @@ struct PlcServer::Impl {
 
   CellService& cell;
   PlcServerOptions options;
-  AllowList allow;
+  SharedAllowList allow;
   UniqueFd listenFd;
   int boundPortValue = -1;
   WakeEvent wake;
@@ -121,7 +121,7 @@ Expected<int> PlcServer::start() {
   if (s.started) return fail(Errc::kState, "PLC server already started");
   auto allow = AllowList::parse(s.options.allowClients);
   if (!allow) return std::unexpected(allow.error());
-  s.allow = std::move(*allow);
+  s.allow.replace(std::move(*allow));
   // The context only frames and answers requests on sockets we accept ourselves.
   s.ctx.reset(modbus_new_tcp("127.0.0.1", 1502));
   s.mapping.reset(modbus_mapping_new_start_address(0, 0, 0, 0, 0, kPlcRegisterCount, 0,
@@ -402,6 +402,13 @@ std::string PlcServer::metricsText() const {
   appendMetric(out, "pickvision_plc_idle_closed_total", "counter", "PLC connections closed by the idle timeout.",
                {{"", double(st.idleClosed)}});
   return out;
+}
+
+Expected<void> PlcServer::setAllowClients(const std::vector<std::string>& entries) {
+  auto list = AllowList::parse(entries);
+  if (!list) return std::unexpected(list.error());
+  impl_->allow.replace(std::move(*list));
+  return {};
 }
 
 }  // namespace pv

@@ -56,6 +56,9 @@ class PlcServer {
   int port() const;
   // Stops the loop, ends a running command with SHUTTING_DOWN, joins both threads. Idempotent.
   void stop();
+  // Replaces the allow-list (SIGHUP reload) without touching open connections; new
+  // connections are checked against it. Errors: kConfig naming the bad entry (the old list stays).
+  Expected<void> setAllowClients(const std::vector<std::string>& entries);
 
   PlcServerStats stats() const;     // any thread
   std::string metricsText() const;  // Prometheus text, any thread

@@ -54,7 +54,7 @@ struct RobotServer::Impl {
 
   CellService& cell;
   RobotServerOptions options;
-  AllowList allow;
+  SharedAllowList allow;
   UniqueFd textListen, urListen;
   int textPort = -1, urPortBound = -1;
   WakeEvent wake;
@@ -78,7 +78,7 @@ Expected<int> RobotServer::start() {
   if (s.started) return fail(Errc::kState, "robot server already started");
   auto allow = AllowList::parse(s.options.allowClients);
   if (!allow) return std::unexpected(allow.error());
-  s.allow = std::move(*allow);
+  s.allow.replace(std::move(*allow));
   if (s.wake.fd() < 0) return fail(Errc::kIo, "eventfd failed");
   auto text = listenTcp(s.options.address, s.options.port);
   if (!text) return std::unexpected(Error{text.error().code, "robot server (daemon.tcp_address, tcp_port): " + text.error().message});
@@ -255,6 +255,13 @@ std::string RobotServer::metricsText() const {
   appendMetric(out, "pickvision_robot_idle_closed_total", "counter",
                "Robot connections closed by the idle timeout.", {{"", double(st.idleClosed)}});
   return out;
+}
+
+Expected<void> RobotServer::setAllowClients(const std::vector<std::string>& entries) {
+  auto list = AllowList::parse(entries);
+  if (!list) return std::unexpected(list.error());
+  impl_->allow.replace(std::move(*list));
+  return {};
 }
 
 }  // namespace pv

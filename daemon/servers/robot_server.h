@@ -61,6 +61,9 @@ class RobotServer {
   // Stops accepting, answers requests still waiting in GET with SHUTTING_DOWN, closes every
   // connection and joins all threads. Idempotent.
   void stop();
+  // Replaces the allow-list (SIGHUP reload) without touching open connections; new
+  // connections are checked against it. Errors: kConfig naming the bad entry (the old list stays).
+  Expected<void> setAllowClients(const std::vector<std::string>& entries);
 
   RobotServerStats stats() const;  // any thread
   std::string metricsText() const; // Prometheus text, any thread

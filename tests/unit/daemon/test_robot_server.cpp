@@ -226,6 +226,20 @@ TEST_F(Fixture, AllowListAdmitsMatchingBlock) {
   EXPECT_EQ(c.request("PING"), "OK,PONG\r\n");
 }
 
+TEST_F(Fixture, AllowListReloadKeepsOpenConnections) {
+  startServer();
+  TcpClient before(port);
+  EXPECT_EQ(before.request("PING"), "OK,PONG\r\n");
+  ASSERT_FALSE(server->setAllowClients({"not-an-address"}));  // rejected, old list stays
+  TcpClient still(port);
+  EXPECT_EQ(still.request("PING"), "OK,PONG\r\n");
+  ASSERT_TRUE(server->setAllowClients({"192.0.2.1"}));
+  TcpClient after(port);
+  EXPECT_TRUE(after.waitClosed());
+  EXPECT_EQ(before.request("PING"), "OK,PONG\r\n");  // an open connection is not dropped
+  EXPECT_EQ(server->stats().refused, 1u);
+}
+
 TEST_F(Fixture, Ipv6LoopbackAndCidr) {
   auto o = localOptions();
   o.address = "::";
