@@ -5,6 +5,8 @@
 #include <sys/socket.h>
 
 #include <array>
+#include <cerrno>
+#include <chrono>
 #include <cstdint>
 #include <mutex>
 #include <string>
@@ -84,6 +86,12 @@ class SharedAllowList {
 };
 
 bool setNonBlocking(int fd, bool on);
+// accept() failed for lack of fds or memory: the connection stays queued, so a poll loop
+// must wait a little instead of spinning on the still-readable listening socket.
+inline bool acceptExhausted(int err) {
+  return err == EMFILE || err == ENFILE || err == ENOBUFS || err == ENOMEM;
+}
+inline constexpr std::chrono::milliseconds kAcceptBackoff{100};
 // Sends all of `data` (MSG_NOSIGNAL); false when the peer is gone or the send timed out.
 bool sendAll(int fd, std::string_view data);
 

@@ -74,7 +74,7 @@ struct PlcServer::Impl {
       : cell(c), options(std::move(o)), map(options.wordOrder, Clock::now()) {}
 
   void loop();
-  void acceptOne();
+  bool acceptOne();  // false: out of fds or memory, back off
   bool serveRequest(int fd);  // false: close the connection
   bool drain(int fd, std::size_t bytes);
   void submit(const PlcCommand& cmd);
@@ -93,6 +93,7 @@ struct PlcServer::Impl {
   std::unique_ptr<modbus_t, ModbusContextDeleter> ctx;
   std::unique_ptr<modbus_mapping_t, ModbusMappingDeleter> mapping;
   std::vector<Client> clients;  // loop thread only
+  Clock::time_point acceptResume{};  // loop thread only
   std::thread loopThread, workerThread;
 
   mutable std::mutex mapMutex;  // guards map
@@ -180,7 +181,11 @@ void PlcServer::Impl::loop() {
       if (timeoutMs < 0 || left.count() + 1 < timeoutMs) timeoutMs = static_cast<int>(left.count()) + 1;
       ++it;
     }
-    fds.assign({{wake.fd(), POLLIN, 0}, {listenFd.get(), POLLIN, 0}});
+    // While accept() lacks fds, leave the listening socket out for a while instead of spinning.
+    const bool backingOff = now < acceptResume;
+    if (backingOff && (timeoutMs < 0 || timeoutMs > kAcceptBackoff.count()))
+      timeoutMs = static_cast<int>(kAcceptBackoff.count());
+    fds.assign({{wake.fd(), POLLIN, 0}, {backingOff ? -1 : listenFd.get(), POLLIN, 0}});
     for (const Client& c : clients) fds.push_back({c.fd.get(), POLLIN, 0});
     const int rc = ::poll(fds.data(), fds.size(), timeoutMs);
     if (rc < 0 && errno != EINTR) return;
@@ -195,22 +200,22 @@ void PlcServer::Impl::loop() {
         active.fetch_sub(1);
       }
     }
-    if (fds[1].revents & POLLIN) acceptOne();
+    if ((fds[1].revents & POLLIN) && !acceptOne()) acceptResume = Clock::now() + kAcceptBackoff;
   }
 }
 
-void PlcServer::Impl::acceptOne() {
+bool PlcServer::Impl::acceptOne() {
   sockaddr_storage peer{};
   socklen_t len = sizeof peer;
   UniqueFd fd(::accept4(listenFd.get(), reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC));
-  if (!fd) return;
+  if (!fd) return !acceptExhausted(errno);
   if (!allow.allows(peer)) {
     count(refused);
-    return;
+    return true;
   }
   if (clients.size() >= static_cast<std::size_t>(options.maxClients)) {
     count(rejectedFull);
-    return;
+    return true;
   }
   const auto us = std::chrono::duration_cast<std::chrono::microseconds>(options.indicationTimeout);
   timeval tv{static_cast<time_t>(us.count() / 1000000), static_cast<suseconds_t>(us.count() % 1000000)};
@@ -218,6 +223,7 @@ void PlcServer::Impl::acceptOne() {
   count(accepted);
   active.fetch_add(1);
   clients.push_back(Client{std::move(fd), Clock::now()});
+  return true;
 }
 
 // Reads and discards what libmodbus left of a frame whose MBAP length announced more bytes

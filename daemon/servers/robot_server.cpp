@@ -48,7 +48,7 @@ struct RobotServer::Impl {
   Impl(CellService& c, RobotServerOptions o) : cell(c), options(std::move(o)) {}
 
   void acceptLoop();
-  void acceptOne(int listenFd, bool ur);
+  bool acceptOne(int listenFd, bool ur);  // false: out of fds or memory, back off
   void serve(Connection& c);
   void reapFinished();
 
@@ -122,19 +122,24 @@ void RobotServer::Impl::acceptLoop() {
     if (rc < 0 && errno != EINTR) return;
     if (stopping || (fds[0].revents & POLLIN)) return;
     reapFinished();
-    if (fds[1].revents & POLLIN) acceptOne(textListen.get(), false);
-    if (n == 3 && (fds[2].revents & POLLIN)) acceptOne(urListen.get(), true);
+    bool ok = true;
+    if (fds[1].revents & POLLIN) ok = acceptOne(textListen.get(), false) && ok;
+    if (n == 3 && (fds[2].revents & POLLIN)) ok = acceptOne(urListen.get(), true) && ok;
+    if (!ok) {  // the pending connection stays queued: do not spin on it
+      pollfd w{wake.fd(), POLLIN, 0};
+      ::poll(&w, 1, static_cast<int>(kAcceptBackoff.count()));
+    }
   }
 }
 
-void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
+bool RobotServer::Impl::acceptOne(int listenFd, bool ur) {
   sockaddr_storage peer{};
   socklen_t len = sizeof peer;
   UniqueFd fd(::accept4(listenFd, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC));
-  if (!fd) return;
+  if (!fd) return !acceptExhausted(errno);
   if (!allow.allows(peer)) {
     count(refused);
-    return;  // closed at once, nothing sent: the peer learns nothing about the service
+    return true;  // closed at once, nothing sent: the peer learns nothing about the service
   }
   if (active.load() >= static_cast<std::uint64_t>(options.maxClients)) {
     count(rejectedFull);
@@ -142,7 +147,7 @@ void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
     sendAll(fd.get(), formatError({ProtoCode::kTooManyClients,
                                    "at most " + std::to_string(options.maxClients) + " clients"},
                                   RobotCommand::kUnknown, ReplyStyle{}));
-    return;
+    return true;
   }
   const auto sendTimeout = std::chrono::duration_cast<std::chrono::microseconds>(options.sendTimeout);
   timeval tv{static_cast<time_t>(sendTimeout.count() / 1000000),
@@ -170,6 +175,7 @@ void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
     active.fetch_sub(1);
     c.finished = true;
   }
+  return true;
 }
 
 void RobotServer::Impl::reapFinished() {
