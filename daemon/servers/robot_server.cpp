@@ -181,7 +181,7 @@ bool RobotServer::Impl::acceptOne(int listenFd, bool ur) {
 void RobotServer::Impl::reapFinished() {
   for (auto it = connections.begin(); it != connections.end();) {
     if (it->finished) {
-      it->thread.join();
+      if (it->thread.joinable()) it->thread.join();
       it = connections.erase(it);
     } else {
       ++it;
