@@ -61,6 +61,7 @@ Expected<int> HttpServer::start() {
   auto allow = AllowList::parse(s.options.allowClients);
   if (!allow) return std::unexpected(allow.error());
   s.allow.replace(std::move(*allow));
+  s.server.set_tcp_nodelay(true);  // small replies: do not wait for the client's delayed ACK
   s.server.set_pre_routing_handler([&s](const httplib::Request& req, httplib::Response& res) {
     if (s.allow.allows(req.remote_addr)) return httplib::Server::HandlerResponse::Unhandled;
     s.refused.fetch_add(1, std::memory_order_relaxed);
