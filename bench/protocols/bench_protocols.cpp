@@ -94,6 +94,7 @@ int main() {
 
   constexpr int kN = 20000;
   pv::test::TcpClient client(robotPort);
+  microsPerCall(2000, [&] { client.request("PING"); });  // warm up caches and the scheduler
   const double ping = microsPerCall(kN, [&] { client.request("PING"); });
   httplib::Client hc("127.0.0.1", httpPort);
   hc.set_keep_alive(true);
