@@ -240,6 +240,19 @@ TEST_F(PlcFixture, IncompleteFrameHitsTheIndicationTimeoutOthersServed) {
   EXPECT_GE(server->stats().badFrames, 1u);
 }
 
+TEST_F(PlcFixture, SilentPlcConnectionIsClosedByIdleTimeout) {
+  PlcServerOptions o;
+  o.idleTimeout = 300ms;
+  startServer(o);
+  TcpClient silent(port);
+  ASSERT_TRUE(silent.connected());
+  EXPECT_TRUE(silent.waitClosed());
+  EXPECT_EQ(server->stats().idleClosed, 1u);
+  TcpClient next(port);
+  ASSERT_TRUE(next.send(frame(1, 1, {0x03, 0x00, 0x0B, 0x00, 0x01})));
+  EXPECT_EQ(next.readBytes(11), frame(1, 1, {0x03, 0x02, 0x00, 0x00}));
+}
+
 TEST_F(PlcFixture, GarbageProtocolIdClosesTheConnection) {
   startServer();
   TcpClient c(port);
