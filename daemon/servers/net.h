@@ -5,7 +5,10 @@
 #include <sys/socket.h>
 
 #include <array>
+#include <cerrno>
+#include <chrono>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -64,7 +67,31 @@ class AllowList {
   std::vector<Entry> entries_;
 };
 
+// An AllowList that a reload may replace while server threads consult it.
+class SharedAllowList {
+ public:
+  void replace(AllowList list) {
+    std::lock_guard lock(mutex_);
+    list_ = std::move(list);
+  }
+  template <class Address>
+  bool allows(const Address& a) const {
+    std::lock_guard lock(mutex_);
+    return list_.allows(a);
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  AllowList list_;
+};
+
 bool setNonBlocking(int fd, bool on);
+// accept() failed for lack of fds or memory: the connection stays queued, so a poll loop
+// must wait a little instead of spinning on the still-readable listening socket.
+inline bool acceptExhausted(int err) {
+  return err == EMFILE || err == ENFILE || err == ENOBUFS || err == ENOMEM;
+}
+inline constexpr std::chrono::milliseconds kAcceptBackoff{100};
 // Sends all of `data` (MSG_NOSIGNAL); false when the peer is gone or the send timed out.
 bool sendAll(int fd, std::string_view data);
 

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <list>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "daemon/servers/metrics_text.h"
@@ -47,13 +48,13 @@ struct RobotServer::Impl {
   Impl(CellService& c, RobotServerOptions o) : cell(c), options(std::move(o)) {}
 
   void acceptLoop();
-  void acceptOne(int listenFd, bool ur);
+  bool acceptOne(int listenFd, bool ur);  // false: out of fds or memory, back off
   void serve(Connection& c);
   void reapFinished();
 
   CellService& cell;
   RobotServerOptions options;
-  AllowList allow;
+  SharedAllowList allow;
   UniqueFd textListen, urListen;
   int textPort = -1, urPortBound = -1;
   WakeEvent wake;
@@ -77,15 +78,15 @@ Expected<int> RobotServer::start() {
   if (s.started) return fail(Errc::kState, "robot server already started");
   auto allow = AllowList::parse(s.options.allowClients);
   if (!allow) return std::unexpected(allow.error());
-  s.allow = std::move(*allow);
+  s.allow.replace(std::move(*allow));
   if (s.wake.fd() < 0) return fail(Errc::kIo, "eventfd failed");
   auto text = listenTcp(s.options.address, s.options.port);
-  if (!text) return std::unexpected(Error{text.error().code, "robot port: " + text.error().message});
+  if (!text) return std::unexpected(Error{text.error().code, "robot server (daemon.tcp_address, tcp_port): " + text.error().message});
   s.textListen = std::move(*text);
   s.textPort = boundPort(s.textListen.get());
   if (s.options.urPort >= 0) {
     auto ur = listenTcp(s.options.address, s.options.urPort);
-    if (!ur) return std::unexpected(Error{ur.error().code, "UR port: " + ur.error().message});
+    if (!ur) return std::unexpected(Error{ur.error().code, "robot UR listener (daemon.tcp_address, ur_port): " + ur.error().message});
     s.urListen = std::move(*ur);
     s.urPortBound = boundPort(s.urListen.get());
   }
@@ -121,19 +122,24 @@ void RobotServer::Impl::acceptLoop() {
     if (rc < 0 && errno != EINTR) return;
     if (stopping || (fds[0].revents & POLLIN)) return;
     reapFinished();
-    if (fds[1].revents & POLLIN) acceptOne(textListen.get(), false);
-    if (n == 3 && (fds[2].revents & POLLIN)) acceptOne(urListen.get(), true);
+    bool ok = true;
+    if (fds[1].revents & POLLIN) ok = acceptOne(textListen.get(), false) && ok;
+    if (n == 3 && (fds[2].revents & POLLIN)) ok = acceptOne(urListen.get(), true) && ok;
+    if (!ok) {  // the pending connection stays queued: do not spin on it
+      pollfd w{wake.fd(), POLLIN, 0};
+      ::poll(&w, 1, static_cast<int>(kAcceptBackoff.count()));
+    }
   }
 }
 
-void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
+bool RobotServer::Impl::acceptOne(int listenFd, bool ur) {
   sockaddr_storage peer{};
   socklen_t len = sizeof peer;
   UniqueFd fd(::accept4(listenFd, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC));
-  if (!fd) return;
+  if (!fd) return !acceptExhausted(errno);
   if (!allow.allows(peer)) {
     count(refused);
-    return;  // closed at once, nothing sent: the peer learns nothing about the service
+    return true;  // closed at once, nothing sent: the peer learns nothing about the service
   }
   if (active.load() >= static_cast<std::uint64_t>(options.maxClients)) {
     count(rejectedFull);
@@ -141,7 +147,7 @@ void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
     sendAll(fd.get(), formatError({ProtoCode::kTooManyClients,
                                    "at most " + std::to_string(options.maxClients) + " clients"},
                                   RobotCommand::kUnknown, ReplyStyle{}));
-    return;
+    return true;
   }
   const auto sendTimeout = std::chrono::duration_cast<std::chrono::microseconds>(options.sendTimeout);
   timeval tv{static_cast<time_t>(sendTimeout.count() / 1000000),
@@ -154,18 +160,28 @@ void RobotServer::Impl::acceptOne(int listenFd, bool ur) {
   Connection& c = connections.emplace_back();
   c.fd = std::move(fd);
   c.ur = ur;
-  c.thread = std::thread([this, &c] {
-    serve(c);
+  try {
+    c.thread = std::thread([this, &c] {
+      serve(c);
+      c.fd.reset();
+      active.fetch_sub(1);
+      c.finished = true;
+    });
+  } catch (const std::system_error&) {  // out of threads: refuse this one, keep serving
+    count(counters.errors[static_cast<int>(ProtoCode::kInternal)]);
+    sendAll(c.fd.get(), formatError({ProtoCode::kInternal, "cannot start a connection thread"},
+                                    RobotCommand::kUnknown, ReplyStyle{}));
     c.fd.reset();
     active.fetch_sub(1);
     c.finished = true;
-  });
+  }
+  return true;
 }
 
 void RobotServer::Impl::reapFinished() {
   for (auto it = connections.begin(); it != connections.end();) {
     if (it->finished) {
-      it->thread.join();
+      if (it->thread.joinable()) it->thread.join();
       it = connections.erase(it);
     } else {
       ++it;
@@ -245,6 +261,13 @@ std::string RobotServer::metricsText() const {
   appendMetric(out, "pickvision_robot_idle_closed_total", "counter",
                "Robot connections closed by the idle timeout.", {{"", double(st.idleClosed)}});
   return out;
+}
+
+Expected<void> RobotServer::setAllowClients(const std::vector<std::string>& entries) {
+  auto list = AllowList::parse(entries);
+  if (!list) return std::unexpected(list.error());
+  impl_->allow.replace(std::move(*list));
+  return {};
 }
 
 }  // namespace pv
