@@ -9,6 +9,10 @@ DaemonConfig parseDaemonConfig(const MapReader& m) {
   d.tcpPort = m.integer("tcp_port", d.tcpPort, 0, 65535);
   d.modbusPort = m.integer("modbus_port", d.modbusPort, 0, 65535);
   d.httpPort = m.integer("http_port", d.httpPort, 0, 65535);
+  d.autoSnapshot = m.boolean("auto_snapshot", d.autoSnapshot);
+  d.framePool = m.integer("frame_pool", d.framePool, 3, 64);
+  d.slotWaitMs = m.integer("slot_wait_ms", d.slotWaitMs, 0, 60000);
+  d.shutdownWaitMs = m.integer("shutdown_wait_ms", d.shutdownWaitMs, 0, 600000);
   d.allowClients = m.strings("allow_clients");
   d.idleTimeoutS = m.integer("idle_timeout_s", d.idleTimeoutS, 1, 86400);
   d.floatWordOrder = m.choice("float_word_order", {"ABCD", "CDAB", "BADC", "DCBA"}, d.floatWordOrder);

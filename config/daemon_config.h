@@ -13,6 +13,11 @@ struct DaemonConfig {
   int tcpPort = 5020;
   int modbusPort = 1502;
   int httpPort = 8080;
+  // Pipeline and lifecycle (docs/daemon.md).
+  bool autoSnapshot = true;               // save every scene that fails in computation
+  int framePool = 6;                      // scene slots in flight (capture .. positioning)
+  int slotWaitMs = 2000;                  // TRIGGER waits this long for a free slot, then BUSY
+  int shutdownWaitMs = 5000;              // SIGTERM: how long scenes in flight may finish
   std::vector<std::string> allowClients;  // empty = every address; else IPs or CIDR blocks
   int idleTimeoutS = 300;
   std::string floatWordOrder = "ABCD";    // PLC map float32 word order: ABCD | CDAB

@@ -24,6 +24,9 @@ ProjectorConfig parseProjector(const MapReader& m) {
   p.settleOnMs = m.integer("settle_on_ms", p.settleOnMs, 0, 10000);
   p.settleOffMs = m.integer("settle_off_ms", p.settleOffMs, 0, 10000);
   p.timeoutMs = m.integer("timeout_ms", p.timeoutMs, 10, 60000);
+  p.reconnectMinMs = m.integer("reconnect_min_ms", p.reconnectMinMs, 10, 600000);
+  p.reconnectMaxMs = m.integer("reconnect_max_ms", p.reconnectMaxMs, 10, 600000);
+  if (p.reconnectMaxMs < p.reconnectMinMs) m.error("reconnect_max_ms", "must not be below reconnect_min_ms");
   p.enabled = true;
   m.finish();
   return p;

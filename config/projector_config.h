@@ -16,7 +16,9 @@ struct ProjectorConfig {
   int coil = 0;
   int settleOnMs = 20;    // wait after switching on before exposing
   int settleOffMs = 10;   // wait after switching off before the gray exposure
-  int timeoutMs = 500;    // Modbus response timeout
+  int timeoutMs = 500;    // Modbus connect and response timeout
+  int reconnectMinMs = 200;   // first retry after a failed connection ...
+  int reconnectMaxMs = 5000;  // ... doubling up to this
 };
 
 ProjectorConfig parseProjector(const MapReader& m);

@@ -1,1 +1,0 @@
-// Projector I/O module client (Modbus TCP).

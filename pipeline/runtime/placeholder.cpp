@@ -1,1 +1,0 @@
-// Daemon runtime: frame pool, bounded SPSC queues, stage threads, result store.
