@@ -315,16 +315,17 @@ void Pipeline::finishScene(SceneSlot& slot) {
   slot.timing.totalMs = slot.timing.rangeMs + slot.timing.extractMs + slot.timing.positionMs;
   latency_->cycle.add(msBetween(slot.triggered, slot.done));
   (slot.failed ? failed_ : completed_).fetch_add(1, std::memory_order_relaxed);
-  publish(slot);
-  if (slot.failed && slot.error.code != Errc::kCamera && slot.error.code != Errc::kProjector) {
-    std::lock_guard lock(hookMutex_);
-    if (failedHook_) failedHook_(slot);
-  }
+  // Retained before it is published, so a SNAPSHOT that sees the record finds its images.
   SceneSlot* previous = nullptr;
   {
     std::lock_guard lock(retainMutex_);
     previous = retained_;
     retained_ = &slot;
+  }
+  publish(slot);
+  if (slot.failed && slot.error.code != Errc::kCamera && slot.error.code != Errc::kProjector) {
+    std::lock_guard lock(hookMutex_);
+    if (failedHook_) failedHook_(slot);
   }
   pool_.release(previous);
 }

@@ -60,6 +60,9 @@ TEST(ModbusProjector, SwitchesTheConfiguredCoil) {
   auto p = createModbusProjector(configFor(m.sim->port()));
   ASSERT_TRUE(p->set(true));
   ASSERT_TRUE(p->set(false));
+  // The module records a switch after it has replied: wait for it (bounded).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (m.seen().size() < 2 && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
   const auto seen = m.seen();
   ASSERT_EQ(seen.size(), 2u);
   EXPECT_EQ(seen[0], std::make_pair(3, true));
