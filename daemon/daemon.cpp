@@ -78,8 +78,9 @@ Expected<std::pair<CameraConfig, CameraConfig>> cameraConfigs(const Loaded& l, c
   return std::pair{l.cell.cameras->left, l.cell.cameras->right};
 }
 
-PipelineOptions pipelineOptions(const Loaded& l) {
+PipelineOptions pipelineOptions(const Loaded& l, bool replay) {
   PipelineOptions o;
+  o.checkPairSkew = !replay;
   o.poolSize = l.cell.daemon.framePool;
   o.imageSize = l.calib.imageSize;
   o.settleOnMs = l.cell.projector.settleOnMs;
@@ -167,7 +168,7 @@ int runDaemon(const DaemonArgs& args) {
 
   // 3. pipeline and the cell service
   ResultStore results;
-  Pipeline pipeline(std::move(*left), std::move(*right), *projector, results, pipelineOptions(current));
+  Pipeline pipeline(std::move(*left), std::move(*right), *projector, results, pipelineOptions(current, args.replay.has_value()));
   if (auto ok = pipeline.start(); !ok) return startupError("cameras", ok.error(), 1);
   SnapshotStore snapshots(snapshotDir(dc), dc.snapshotMaxCount, static_cast<std::uint64_t>(dc.snapshotMaxMb) << 20);
   spdlog::info("snapshots: {}", snapshots.dir().string());
@@ -201,7 +202,7 @@ int runDaemon(const DaemonArgs& args) {
   const auto pingEvery = std::chrono::microseconds(watchdog ? watchdogUs / 2 : 1000000);
   // A camera thread may legitimately sit in grab() for a whole frame timeout.
   const auto healthWindow = std::max(std::chrono::duration_cast<std::chrono::milliseconds>(pingEvery),
-                                     pipelineOptions(current).frameTimeout + std::chrono::seconds(1));
+                                     pipelineOptions(current, args.replay.has_value()).frameTimeout + std::chrono::seconds(1));
   auto nextPing = Clock::now();
   auto nextStatus = Clock::now();
   bool stallLogged = false;

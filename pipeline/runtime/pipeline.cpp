@@ -196,7 +196,7 @@ Expected<void> Pipeline::exposeAndWait(std::uint64_t tid, bool projectorOn, bool
   if (withRight) {
     const std::int64_t skewNs = std::abs(reply[0].timestampNs - reply[1].timestampNs);
     skewUs_.store(static_cast<std::uint64_t>(skewNs / 1000), std::memory_order_relaxed);
-    if (skewNs > static_cast<std::int64_t>(options_.pairToleranceUs) * 1000)
+    if (options_.checkPairSkew && skewNs > static_cast<std::int64_t>(options_.pairToleranceUs) * 1000)
       return fail(Errc::kCamera, "stereo pair skew " + std::to_string(skewNs / 1000) + " us exceeds the tolerance of " +
                                      std::to_string(options_.pairToleranceUs) + " us");
     reply[0].image.copyTo(slot.left);  // same size and type as the slot: no allocation
@@ -322,11 +322,11 @@ void Pipeline::finishScene(SceneSlot& slot) {
     previous = retained_;
     retained_ = &slot;
   }
-  publish(slot);
   if (slot.failed && slot.error.code != Errc::kCamera && slot.error.code != Errc::kProjector) {
     std::lock_guard lock(hookMutex_);
     if (failedHook_) failedHook_(slot);
   }
+  publish(slot);
   pool_.release(previous);
 }
 

@@ -48,6 +48,9 @@ struct PipelineOptions {
   int settleOnMs = 20;
   int settleOffMs = 10;
   int pairToleranceUs = 5000;
+  // Off for the replay back-end: its two roles are one synchronous source, and the time
+  // stamps only say when each acquisition thread got to run.
+  bool checkPairSkew = true;
   std::chrono::milliseconds frameTimeout{2000};
   std::chrono::milliseconds slotWait{2000};
   std::chrono::milliseconds reconnectBackoff{1000};  // between reopen attempts of a lost camera

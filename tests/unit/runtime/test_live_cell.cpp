@@ -49,6 +49,7 @@ struct CellRig {
     auto r = createCamera("right", test::replayConfig(dir));
     PipelineOptions o;
     o.settleOnMs = o.settleOffMs = 0;
+    o.checkPairSkew = false;
     pipeline = std::make_unique<Pipeline>(std::move(*l), std::move(*r), *projector, results, o);
     snapshots = std::make_unique<SnapshotStore>(dir / "snapshots", 3, 1u << 30);
     gate = std::make_shared<GatedStages>("gated");

@@ -70,24 +70,32 @@ TEST(NoAllocation, SteadyStateScenesAllocateNothing) {
   o.imageSize = {320, 240};
   o.settleOnMs = 0;
   o.settleOffMs = 0;
+  o.checkPairSkew = false;  // replay: one synchronous source
   Pipeline p(std::move(*l), std::move(*r), *projector, results, o);
   ASSERT_TRUE(p.start());
   auto stages = std::make_shared<test::MarkerStages>();
+  std::string why;
   auto runScenes = [&](int n) {
     for (int k = 0; k < n; ++k) {
       auto id = p.capture(stages);
-      if (!id) return false;
+      if (!id) {
+        why = id.error().message;
+        return false;
+      }
       auto rec = results.waitFor(*id, std::chrono::steady_clock::now() + 10s);
-      if (!rec || rec->sceneId != *id || !rec->ok) return false;
+      if (!rec || rec->sceneId != *id || !rec->ok) {
+        why = rec ? "scene " + std::to_string(rec->sceneId) + ": " + rec->error.message : "no record";
+        return false;
+      }
     }
     return true;
   };
-  ASSERT_TRUE(runScenes(30)) << "warm-up";
+  ASSERT_TRUE(runScenes(30)) << "warm-up: " << why;
   gAllocations.store(0);
   gCounting.store(true);
   const bool ok = runScenes(200);
   gCounting.store(false);
-  ASSERT_TRUE(ok);
+  ASSERT_TRUE(ok) << why;
   EXPECT_EQ(gAllocations.load(), 0) << "heap allocations during 200 steady-state scenes";
   // The counter works: an allocation while counting is seen.
   gCounting.store(true);

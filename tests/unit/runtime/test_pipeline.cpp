@@ -19,6 +19,7 @@ struct Rig {
     o.poolSize = pool;
     o.settleOnMs = 0;
     o.settleOffMs = 0;
+    o.checkPairSkew = false;  // replay: one synchronous source
     o.frameTimeout = 500ms;
     pipeline = std::make_unique<Pipeline>(std::move(*l), std::move(*r), *projector, results, o);
   }
