@@ -41,7 +41,9 @@ Expected<void> Camera::start() {
 Expected<void> Camera::trigger(std::uint64_t triggerId, bool projectorOn) {
   if (auto ok = requireState(CameraState::kStreaming, "trigger"); !ok) return ok;
   if (triggerId == 0) return fail(Errc::kInvalidArgument, "trigger id must be > 0");
-  return doTrigger(triggerId, projectorOn);
+  auto ok = doTrigger(triggerId, projectorOn);
+  if (!ok && ok.error().code == Errc::kCamera) markLost();
+  return ok;
 }
 
 Expected<Frame> Camera::grab(std::chrono::milliseconds timeout) {
@@ -99,6 +101,8 @@ CameraStats Camera::stats() const {
   s.dropped = dropped_.load(std::memory_order_relaxed);
   s.reconnects = reconnects_.load(std::memory_order_relaxed);
   s.resent = resent_.load(std::memory_order_relaxed);
+  s.underruns = underruns_.load(std::memory_order_relaxed);
+  s.missingPackets = missingPackets_.load(std::memory_order_relaxed);
   return s;
 }
 

@@ -43,6 +43,8 @@ struct CameraStats {
   std::uint64_t dropped = 0;      // sequence gaps
   std::uint64_t reconnects = 0;
   std::uint64_t resent = 0;       // packets resent (GigE)
+  std::uint64_t underruns = 0;    // frames lost because no buffer of the pool was free
+  std::uint64_t missingPackets = 0;  // packets that never arrived, even after resend (GigE)
 };
 
 class Camera {
@@ -83,6 +85,8 @@ class Camera {
   void countFailed() { failed_.fetch_add(1, std::memory_order_relaxed); }
   void countDropped(std::uint64_t n) { dropped_.fetch_add(n, std::memory_order_relaxed); }
   void countResent(std::uint64_t n) { resent_.fetch_add(n, std::memory_order_relaxed); }
+  void countUnderruns(std::uint64_t n) { underruns_.fetch_add(n, std::memory_order_relaxed); }
+  void countMissingPackets(std::uint64_t n) { missingPackets_.fetch_add(n, std::memory_order_relaxed); }
   void markLost() { state_.store(CameraState::kLost, std::memory_order_release); }
 
  private:
@@ -91,7 +95,8 @@ class Camera {
   std::string name_;
   CameraConfig config_;
   std::atomic<CameraState> state_{CameraState::kClosed};
-  std::atomic<std::uint64_t> completed_{0}, failed_{0}, timeouts_{0}, dropped_{0}, reconnects_{0}, resent_{0};
+  std::atomic<std::uint64_t> completed_{0}, failed_{0}, timeouts_{0}, dropped_{0}, reconnects_{0}, resent_{0},
+      underruns_{0}, missingPackets_{0};
 };
 
 // Creates the back-end named by config.driver ("aravis", "v4l2", "replay").
