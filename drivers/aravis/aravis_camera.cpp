@@ -16,6 +16,7 @@
 // frame's first packet (arv_buffer_get_system_timestamp). We map it to CLOCK_MONOTONIC with
 // the offset between the two clocks read when the buffer is popped. The device's own
 // timestamp is not used: two cameras' clocks are not synchronised without PTP.
+#include <arpa/inet.h>
 #include <arv.h>
 
 #include <array>
@@ -106,7 +107,8 @@ class AravisCamera final : public Camera {
 Expected<void> AravisCamera::connect() {
   GErrorBox e;
   camera_ = adoptGObject(arv_camera_new(config().id.c_str(), e.out()));
-  if (!camera_) {
+  in_addr ip{};
+  if (!camera_ && inet_pton(AF_INET, config().id.c_str(), &ip) != 1) {
     // arv_camera_new matches device ids and addresses; fall back to the serial number.
     arv_update_device_list();
     for (unsigned i = 0; i < arv_get_n_devices() && !camera_; ++i) {
@@ -238,9 +240,11 @@ Expected<void> AravisCamera::doTrigger(std::uint64_t triggerId, bool projectorOn
   GErrorBox e;
   arv_camera_software_trigger(camera_.get(), e.out());
   if (e) {
+    // The write already went through Aravis's GVCP retries: a failure means the device is
+    // gone, and probing it again would only wait through the retries once more.
     --pendingSize_;
-    gone_ = !deviceAnswers();
-    return std::unexpected(Error{gone_ ? Errc::kCamera : Errc::kIo, who() + ": software trigger failed: " + e.message()});
+    gone_ = true;
+    return std::unexpected(error("software trigger failed", e));
   }
   return {};
 }

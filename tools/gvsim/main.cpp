@@ -25,9 +25,20 @@ void onSignal(int) { gStop.store(true); }
 
 struct Server {
   pv::gvsim::SceneSequence* sequence = nullptr;
-  std::optional<pv::gvsim::CoilReader> coil;
+  std::optional<pv::gvsim::CoilReader> coil;     // read at each exposure (fake camera thread)
+  std::optional<pv::gvsim::CoilReader> watcher;  // polled between exposures (watch thread)
+  std::atomic<bool> offSeen{false};
   std::atomic<std::uint64_t> frames{0};
 };
+
+// Watches the coil between exposures, so that a camera not triggered while the projector is
+// off still sees the scene change.
+void watchCoil(Server& server) {
+  while (!gStop.load()) {
+    if (!server.watcher->read()) server.offSeen.store(true);
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
 
 // Copies the scene image into the buffer in the pixel format the client chose, cropped at
 // the buffer's offset (the client's ROI); pixels outside the scene image are black.
@@ -62,7 +73,8 @@ void fillPattern(ArvBuffer* buffer, void* user, guint32, guint32, ArvPixelFormat
   auto* server = static_cast<Server*>(user);
   const bool haveCoil = server->coil.has_value();
   const bool on = haveCoil && server->coil->read();
-  writePixels(server->sequence->next(haveCoil, on), buffer, format);
+  const bool offSince = haveCoil && (server->offSeen.exchange(false) || !on);
+  writePixels(server->sequence->next(haveCoil, on, offSince), buffer, format);
   server->frames.fetch_add(1, std::memory_order_relaxed);
 }
 
@@ -108,6 +120,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     server.coil.emplace(std::move(*reader));
+    server.watcher.emplace(*pv::gvsim::CoilReader::create(io, unit, coil));
   }
 
   auto gv = pv::adoptGObject(arv_gv_fake_camera_new_full(address.c_str(), serial.c_str(), nullptr));
@@ -135,6 +148,8 @@ int main(int argc, char** argv) {
 
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
+  std::thread watch;
+  if (server.watcher) watch = std::thread([&server] { watchCoil(server); });
   // One line for whoever waits for the camera to be up (tests, scripts).
   std::printf("{\"address\": \"%s\", \"serial\": \"%s\", \"role\": \"%s\", \"scenes\": %zu, \"width\": %d, "
               "\"height\": %d}\n",
@@ -144,6 +159,7 @@ int main(int argc, char** argv) {
   // Stop the fake camera's thread before the server it calls back into goes away.
   arv_fake_camera_set_fill_pattern(fake, nullptr, nullptr);
   gv.reset();
+  if (watch.joinable()) watch.join();
   std::fprintf(stderr, "pickvision-gvsim: served %llu frames\n", static_cast<unsigned long long>(server.frames.load()));
   return 0;
 }

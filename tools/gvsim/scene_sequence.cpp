@@ -34,10 +34,10 @@ Expected<std::vector<SceneImages>> loadScenes(const fs::path& dir) {
 SceneSequence::SceneSequence(std::vector<SceneImages> scenes, Role role, int framesPerScene)
     : scenes_(std::move(scenes)), role_(role), framesPerScene_(std::max(1, framesPerScene)) {}
 
-const cv::Mat& SceneSequence::next(bool haveCoil, bool coilOn) {
+const cv::Mat& SceneSequence::next(bool haveCoil, bool coilOn, bool offSinceLast) {
   bool pattern = true;
   if (haveCoil) {
-    if (coilOn && !lastOn_) {
+    if (coilOn && (!lastOn_ || offSinceLast)) {
       if (sawOn_) index_ = (index_ + 1) % scenes_.size();
       sawOn_ = true;
     }

@@ -2,7 +2,7 @@
 // Which image the simulated camera serves for each frame: pure logic over the loaded scene
 // bundles, no camera, no network.
 //
-// With the projector coil (--io): the scene advances on every rising edge of the coil but the
+// With the projector coil (--io): the scene advances on every switch-on of the coil but the
 // first; while the coil is on, the left role serves left.png and the right role right.png;
 // while it is off, the left role serves gray.png and the right role right.png (a bundle has
 // no unpatterned right image). This follows the daemon's sequence for one scene: projector
@@ -36,8 +36,10 @@ class SceneSequence {
   SceneSequence(std::vector<SceneImages> scenes, Role role, int framesPerScene);
 
   // The image of the next frame. `haveCoil` says whether the coil is read (--io); `coilOn`
-  // is its state at this exposure.
-  const cv::Mat& next(bool haveCoil, bool coilOn);
+  // is its state at this exposure; `offSinceLast` whether the coil was seen off at any time
+  // since the previous exposure (a camera that is not triggered while the projector is off,
+  // the right one, still has to see the scene change).
+  const cv::Mat& next(bool haveCoil, bool coilOn, bool offSinceLast = false);
   std::size_t sceneIndex() const { return index_; }
   cv::Size size() const { return scenes_.front().left.size(); }
   int type() const { return scenes_.front().left.type(); }

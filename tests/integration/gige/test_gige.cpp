@@ -12,7 +12,9 @@
 #include "drivers/camera.h"
 #include "drivers/pairing.h"
 #include "pipeline/scene_bundle.h"
+#include "tests/integration/gige/modbus_server.h"
 #include "tests/integration/gige/process.h"
+#include <modbus/modbus.h>
 
 namespace pv {
 namespace {
@@ -217,6 +219,40 @@ TEST_F(Gige, AKilledCameraIsLostAndReopenRestoresStreaming) {
   ASSERT_TRUE(f) << f.error().describe();
   EXPECT_TRUE(same(f->image, scenes[0].left));
   EXPECT_EQ(cam->stats().reconnects, 1u);
+}
+
+// The projector sequence of one scene: coil on, stereo grab, coil off, gray grab; the
+// simulators read the coil from the I/O module at every exposure.
+TEST_F(Gige, TheProjectorCoilSwitchesBetweenPatternAndGray) {
+  const auto scenes = writeScenes(dir_, 2, {160, 120});
+  test::ModbusServer io;
+  ASSERT_GT(io.port(), 0);
+  const std::string ioArg = "127.0.0.1:" + std::to_string(io.port());
+  const std::vector<std::string> extra{"--io", ioArg, "--unit", "1", "--coil", "3"};
+  Gvsim left(dir_, "left", kLeftIp, extra), right(dir_, "right", kRightIp, extra);
+  ASSERT_TRUE(left.ready() && right.ready());
+  auto l = openCamera("left", aravisConfig(kLeftIp));
+  auto r = openCamera("right", aravisConfig(kRightIp));
+  ASSERT_TRUE(l && r);
+  std::unique_ptr<modbus_t, void (*)(modbus_t*)> plc(modbus_new_tcp("127.0.0.1", io.port()), [](modbus_t* m) {
+    modbus_close(m);
+    modbus_free(m);
+  });
+  ASSERT_EQ(modbus_connect(plc.get()), 0);
+  modbus_set_slave(plc.get(), 1);
+  std::uint64_t trigger = 0;
+  for (int scene = 0; scene < 3; ++scene) {
+    ASSERT_EQ(modbus_write_bit(plc.get(), 3, 1), 1);
+    auto fl = triggerAndGrab(*l, trigger, 3);
+    auto fr = triggerAndGrab(*r, trigger, 3);
+    ASSERT_TRUE(fl && fr);
+    EXPECT_TRUE(same(fl->image, scenes[scene % 2].left)) << "scene " << scene;
+    EXPECT_TRUE(same(fr->image, scenes[scene % 2].right)) << "scene " << scene;
+    ASSERT_EQ(modbus_write_bit(plc.get(), 3, 0), 1);
+    auto gray = triggerAndGrab(*l, trigger, 3);
+    ASSERT_TRUE(gray);
+    EXPECT_TRUE(same(gray->image, scenes[scene % 2].gray)) << "scene " << scene;
+  }
 }
 
 }  // namespace

@@ -33,6 +33,15 @@ TEST(SceneSequence, WithTheCoilTheRightCameraServesRight) {
   EXPECT_EQ(v(right.next(true, true)), 12);
 }
 
+TEST(SceneSequence, ASwitchOffBetweenExposuresAdvancesTheScene) {
+  // The right camera is not triggered for the gray grab: it only learns of the off phase.
+  SceneSequence right(scenes(3), Role::kRight, 1);
+  EXPECT_EQ(v(right.next(true, true)), 2);
+  EXPECT_EQ(v(right.next(true, true, true)), 12);
+  EXPECT_EQ(v(right.next(true, true, false)), 12);  // a retry within the scene
+  EXPECT_EQ(v(right.next(true, true, true)), 22);
+}
+
 TEST(SceneSequence, WithoutTheCoilFramesPerSceneSetsTheRhythm) {
   SceneSequence one(scenes(2), Role::kLeft, 1);
   EXPECT_EQ(v(one.next(false, false)), 1);
