@@ -107,9 +107,14 @@ bool detectChessboard(const cv::Mat& gray, cv::Size inner, std::vector<cv::Point
   }
   corners.clear();
   // The sector-based detector copes with blur and strong perspective where the classic one
-  // gives up; its corners are already sub-pixel. (EXHAUSTIVE would cost seconds per image.)
-  if (cv::findChessboardCornersSB(gray, inner, corners, cv::CALIB_CB_ACCURACY))
+  // gives up; its corners are already sub-pixel. The quick pass first: ACCURACY triples the
+  // time spent on an image without a board (EXHAUSTIVE would cost seconds).
+  if (cv::findChessboardCornersSB(gray, inner, corners, 0)) {
+    std::vector<cv::Point2f> refined;
+    if (cv::findChessboardCornersSB(gray, inner, refined, cv::CALIB_CB_ACCURACY) && refined.size() == corners.size())
+      corners.swap(refined);
     return true;
+  }
   corners.clear();
   return false;
 }
