@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/calib/epipolar.h"
+#include "pipeline/calib/view_rejection.h"
 
 namespace pv {
 namespace {
@@ -61,28 +62,6 @@ Pass runPass(const std::vector<StereoViewInput>& views, const std::vector<size_t
   c.R = cv::Matx33d(R);
   c.T = cv::Vec3d(T.at<double>(0), T.at<double>(1), T.at<double>(2));
   return p;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2.0;
-}
-
-// The index (into `scores`) of the worst outlier, or -1; `why` explains the verdict.
-int worstOutlier(const std::vector<double>& scores, const StereoCalibOptions& o, std::string& why) {
-  const double med = median(scores);
-  std::vector<double> dev;
-  for (double s : scores) dev.push_back(std::abs(s - med));
-  const double sigma = 1.4826 * median(dev);
-  const double limit = std::min(o.maxViewRms, std::max(med + o.outlierSigmas * sigma, o.outlierRatio * med));
-  const auto worst = std::max_element(scores.begin(), scores.end());
-  if (*worst <= limit) return -1;
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "outlier: per-view RMS %.3f px above the limit %.3f px (median %.3f px)", *worst,
-                limit, med);
-  why = buf;
-  return static_cast<int>(worst - scores.begin());
 }
 
 std::string listNotFound(const std::vector<StereoViewReport>& reports) {
@@ -181,7 +160,7 @@ Expected<StereoCalibResult> calibrateStereo(const std::vector<StereoViewInput>& 
       }
       if (active.size() <= minViews) break;
       std::string why;
-      const int worst = worstOutlier(pass.perStereo, options, why);
+      const int worst = worstOutlierView(pass.perStereo, options.rejection, why);
       if (worst < 0) break;
       result.views[active[static_cast<size_t>(worst)]].rejected = why;
       active.erase(active.begin() + worst);

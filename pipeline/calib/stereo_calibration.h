@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "config/calibration.h"
+#include "pipeline/calib/view_rejection.h"
 
 namespace pv {
 
@@ -49,9 +50,7 @@ struct StereoViewReport {
 
 struct StereoCalibOptions {
   int minViews = 5;             // never reject below this many views
-  double maxViewRms = 1.0;      // px: a view above this is always an outlier
-  double outlierSigmas = 3.0;   // outlier: above median + k * 1.4826 * MAD ...
-  double outlierRatio = 2.0;    // ... and above this many times the median
+  ViewRejection rejection;
   bool rationalModel = false;   // 8 distortion coefficients instead of 5
   bool fixK3 = false;           // keep k3 at 0 (narrow lenses, few views)
 };

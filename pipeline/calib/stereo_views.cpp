@@ -73,4 +73,23 @@ Expected<StereoViewSet> loadStereoViews(const std::string& leftGlob, const std::
   return set;
 }
 
+Expected<MonoViewSet> loadMonoViews(const std::string& pattern, cv::Size inner) {
+  MonoViewSet set;
+  set.files = globFiles(pattern);
+  if (set.files.empty()) return fail(Errc::kInvalidArgument, "--images '" + pattern + "' matches no file");
+  for (const auto& file : set.files) {
+    auto img = readGray8(file);
+    if (!img) return std::unexpected(img.error());
+    if (set.corners.empty())
+      set.imageSize = img->size();
+    else if (img->size() != set.imageSize)
+      return fail(Errc::kInvalidArgument, "image sizes differ: " + set.files.front() + " is " +
+                                              sizeText(set.imageSize) + ", " + file + " is " + sizeText(img->size()));
+    std::vector<cv::Point2f> corners;
+    detectChessboard(*img, inner, corners);
+    set.corners.push_back(std::move(corners));
+  }
+  return set;
+}
+
 }  // namespace pv

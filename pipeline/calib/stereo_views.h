@@ -24,4 +24,13 @@ std::vector<std::string> globFiles(const std::string& pattern);
 // here: that view's corners stay empty.
 Expected<StereoViewSet> loadStereoViews(const std::string& leftGlob, const std::string& rightGlob, cv::Size inner);
 
+struct MonoViewSet {
+  std::vector<std::string> files;
+  std::vector<std::vector<cv::Point2f>> corners;  // per file; empty = not found
+  cv::Size imageSize;
+};
+
+// The same for one camera (`calibrate camera --images GLOB`).
+Expected<MonoViewSet> loadMonoViews(const std::string& pattern, cv::Size inner);
+
 }  // namespace pv

@@ -11,6 +11,7 @@
 
 #include "config/calibration.h"
 #include "pipeline/calib/affine_fit.h"
+#include "pipeline/calib/camera_calibration.h"
 #include "pipeline/calib/pair_table.h"
 #include "pipeline/calib/plane_calibration.h"
 #include "pipeline/calib/rigid_fit.h"
@@ -196,12 +197,69 @@ void registerStereo(CLI::App& parent, int& rc) {
                   "take camera_to_robot from this file (default: keep the one of an existing --out, else identity)");
   cmd->add_flag("--json", a->json, "machine-readable report on stdout");
   cmd->add_option("--min-views", a->options.minViews, "never reject below this many views")->capture_default_str();
-  cmd->add_option("--max-view-rms", a->options.maxViewRms, "px: a view above this is rejected")->capture_default_str();
+  cmd->add_option("--max-view-rms", a->options.rejection.maxViewRms, "px: a view above this is rejected")->capture_default_str();
   cmd->add_flag("--rational", a->options.rationalModel, "8-coefficient rational distortion model");
   cmd->add_flag("--fix-k3", a->options.fixK3, "keep the k3 distortion coefficient at 0");
   cmd->add_option("--max-rms", a->maxRms, "exit 1 when the RMS reprojection error is above this (px)");
   cmd->add_option("--max-epipolar", a->maxEpipolar, "exit 1 when the mean epipolar error is above this (px)");
   cmd->callback([a, &rc] { rc = runStereo(*a); });
+}
+
+// ---------------------------------------------------------------- calibrate camera
+
+struct CameraArgs {
+  std::string board, images, out;
+  double square = 0;
+  bool json = false;
+  StereoCalibOptions options;
+};
+
+int runCamera(const CameraArgs& a) {
+  auto inner = parseBoard(a.board);
+  if (!inner) return report(a.json, inner.error().message, kExitBadInput);
+  if (!(a.square > 0) || !std::isfinite(a.square))
+    return report(a.json, "--square must be a positive length in mm", kExitBadInput);
+  auto set = loadMonoViews(a.images, *inner);
+  if (!set) return report(a.json, set.error().message, exitCodeOf(set.error()));
+  auto r = calibrateCameraViews(set->files, set->corners, set->imageSize, ChessboardSpec{*inner, a.square}, a.options);
+  if (!r) return report(a.json, r.error().message, exitCodeOf(r.error()));
+  if (auto ok = saveIntrinsics(a.out, r->intrinsics); !ok)
+    return report(a.json, "cannot write " + a.out + ": " + ok.error().message, kExitFailure);
+  if (a.json) {
+    json views = json::array();
+    for (const auto& v : r->views)
+      views.push_back({{"file", v.file}, {"found", v.found}, {"rms_px", v.rms < 0 ? json() : json(v.rms)},
+                       {"used", v.used}, {"rejected", v.used ? json() : json(v.rejected)}});
+    std::printf("%s\n", json{{"ok", true}, {"out", a.out}, {"rms_px", r->intrinsics.rms}, {"used_views", r->usedViews},
+                             {"views", views}}
+                            .dump(2)
+                            .c_str());
+    return 0;
+  }
+  std::printf("%-4s %-28s %-5s %7s  %s\n", "view", "file", "board", "rms_px", "status");
+  int n = 0;
+  for (const auto& v : r->views)
+    std::printf("%-4d %-28s %-5s %7s  %s\n", ++n, fs::path(v.file).filename().c_str(), v.found ? "yes" : "no",
+                pxText(v.rms).c_str(), (v.used ? std::string("used") : "rejected: " + v.rejected).c_str());
+  std::printf("views used: %d of %zu\nRMS reprojection error: %.4f px\nwrote %s\n", r->usedViews, r->views.size(),
+              r->intrinsics.rms, a.out.c_str());
+  return 0;
+}
+
+void registerCamera(CLI::App& parent, int& rc) {
+  auto a = std::make_shared<CameraArgs>();
+  auto* cmd = parent.add_subcommand("camera", "intrinsics of one camera from chessboard images (the 2-D mode)");
+  cmd->add_option("--board", a->board, "inner corners COLSxROWS, e.g. 9x6")->required();
+  cmd->add_option("--square", a->square, "side of one square in mm")->required();
+  cmd->add_option("--images", a->images, "glob of the images (quote it)")->required();
+  cmd->add_option("--out", a->out, "intrinsics file to write (image_width, image_height, K, D)")->required();
+  cmd->add_flag("--json", a->json, "machine-readable report on stdout");
+  cmd->add_option("--min-views", a->options.minViews, "never reject below this many views")->capture_default_str();
+  cmd->add_option("--max-view-rms", a->options.rejection.maxViewRms, "px: a view above this is rejected")
+      ->capture_default_str();
+  cmd->add_flag("--rational", a->options.rationalModel, "8-coefficient rational distortion model");
+  cmd->add_flag("--fix-k3", a->options.fixK3, "keep the k3 distortion coefficient at 0");
+  cmd->callback([a, &rc] { rc = runCamera(*a); });
 }
 
 // ---------------------------------------------------------------- calibrate robot
@@ -263,11 +321,11 @@ int runPlane(const RobotArgs& a) {
   auto fit = fitPlaneAffine(pairs);
   if (!fit) return report(a.json, a.pairs + ": " + fit.error().message, kExitBadInput);
   if (!a.intrinsics.empty()) {
-    auto c = loadCalibration(a.intrinsics);
+    auto c = loadIntrinsics(a.intrinsics);
     if (!c) return report(a.json, "--intrinsics: " + c.error().message, kExitBadInput);
     fit->imageSize = c->imageSize;
-    fit->K = cv::Mat(c->K1).clone();
-    fit->D = c->D1.clone();
+    fit->K = c->K;
+    fit->D = c->D;
   }
   std::vector<double> mm(pairs.size()), deg(pairs.size());
   planeResiduals(*fit, pairs, mm, deg);
@@ -317,7 +375,8 @@ void registerRobot(CLI::App& parent, int& rc) {
   cmd->add_option("--calib", a->calib, "rigid: calibration file whose camera_to_robot is replaced");
   cmd->add_option("--out", a->out, "rigid: write here instead of --calib; --plane: the plane calibration to write");
   cmd->add_option("--intrinsics", a->intrinsics,
-                  "--plane: store K1/D1 of this calibration file (the pixels were measured undistorted with them)");
+                  "--plane: store the intrinsics of this camera file (K, D) or stereo file (K1, D1); the pixels "
+                  "were measured in images undistorted with them");
   cmd->add_flag("--json", a->json, "machine-readable report on stdout");
   cmd->callback([a, &rc] { rc = a->plane ? runPlane(*a) : runRigid(*a); });
 }
@@ -325,9 +384,10 @@ void registerRobot(CLI::App& parent, int& rc) {
 }  // namespace
 
 void registerCalibrate(CLI::App& app, int& rc) {
-  auto* cmd = app.add_subcommand("calibrate", "calibration tools: stereo pair, camera to robot, image to robot plane");
+  auto* cmd = app.add_subcommand("calibrate", "calibration tools: stereo pair, one camera, camera to robot, image to robot plane");
   cmd->require_subcommand(1);
   registerStereo(*cmd, rc);
+  registerCamera(*cmd, rc);
   registerRobot(*cmd, rc);
 }
 

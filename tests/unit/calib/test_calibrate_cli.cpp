@@ -16,6 +16,7 @@
 
 #include "common/files.h"
 #include "config/calibration.h"
+#include "pipeline/calib/camera_calibration.h"
 #include "pipeline/calib/plane_calibration.h"
 
 namespace pv {
@@ -256,6 +257,32 @@ TEST_F(CalibrateCli, PlaneCalibrationFromMeasuredPairs) {
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(path("few.yaml")));
+}
+
+TEST_F(CalibrateCli, CameraIntrinsicsGoIntoThePlaneCalibration) {
+  SKIP_WITHOUT_DATA();
+  CliRun r = run("camera --board 9x6 --square 25 --images '" + kData + "/left[0-9]*.jpg' --out " + path("cam.yaml") +
+                 " --json");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_LE(j["rms_px"].get<double>(), 0.5);
+  EXPECT_EQ(j["views"].size(), 13u);
+  auto cam = loadIntrinsics(path("cam.yaml"));
+  ASSERT_TRUE(cam) << cam.error().message;
+
+  ASSERT_TRUE(writeFileAtomic(path("p.csv"), "u v x y theta\n0 0 0 0 90\n600 0 0 -240 90\n0 400 -160 0 90\n"
+                                             "600 400 -160 -240 90\n"));
+  r = run("robot --plane --pairs " + path("p.csv") + " --out " + path("plane.yaml") + " --intrinsics " +
+          path("cam.yaml"));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("RMSE:"), std::string::npos) << r.out;
+  auto plane = loadPlaneCalibration(path("plane.yaml"));
+  ASSERT_TRUE(plane) << plane.error().message;
+  EXPECT_LT(cv::norm(plane->K, cam->K), 1e-9);
+  EXPECT_EQ(plane->imageSize, cv::Size(640, 480));
+  ASSERT_TRUE(plane->theta);
+  EXPECT_NEAR(imageToRobot(*plane, 300, 200, 0).rz, 90, 1e-6);
+  EXPECT_NEAR(imageToRobot(*plane, 300, 200, 0).x, -80, 1e-6);
 }
 
 }  // namespace pv

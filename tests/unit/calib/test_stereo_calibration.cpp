@@ -3,10 +3,13 @@
 // published, 25 mm is assumed (it only scales T).
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 
 #include <opencv2/core.hpp>
 
+#include "pipeline/calib/camera_calibration.h"
 #include "pipeline/calib/stereo_calibration.h"
 #include "pipeline/calib/stereo_views.h"
 
@@ -104,6 +107,68 @@ TEST_F(OpencvDocPairs, RefusesTooFewViewsNamingTheFilesWithoutTheBoard) {
   EXPECT_EQ(r.error().code, Errc::kInvalidArgument);
   EXPECT_NE(r.error().message.find("too few valid views: 4 of 5"), std::string::npos) << r.error().message;
   EXPECT_NE(r.error().message.find("right03.jpg"), std::string::npos) << r.error().message;
+}
+
+TEST_F(OpencvDocPairs, OneCameraAloneAgreesWithTheShippedIntrinsics) {
+  std::vector<std::string> files;
+  std::vector<std::vector<cv::Point2f>> corners;
+  for (const auto& v : set_->views) {
+    files.push_back(v.left);
+    corners.push_back(v.cornersLeft);
+  }
+  corners[3].clear();
+  auto r = calibrateCameraViews(files, corners, set_->imageSize, kSpec, {});
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_LE(r->intrinsics.rms, 0.5);
+  EXPECT_NEAR(r->intrinsics.K.at<double>(0, 0), 535.9, 0.02 * 535.9);
+  EXPECT_NEAR(r->intrinsics.K.at<double>(0, 2), 342.3, 5.0);
+  EXPECT_NEAR(r->intrinsics.K.at<double>(1, 2), 235.6, 5.0);
+  EXPECT_EQ(r->views[3].rejected, "board not found");
+  // left02.jpg is the view OpenCV's own calibration shows at 1.18 px, five times the others.
+  EXPECT_FALSE(r->views[1].used);
+  EXPECT_NE(r->views[1].rejected.find("outlier"), std::string::npos);
+
+  const auto p = std::filesystem::temp_directory_path() / ("pv_intr_" + std::to_string(::getpid()) + ".yaml");
+  ASSERT_TRUE(saveIntrinsics(p, r->intrinsics));
+  auto back = loadIntrinsics(p);
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_LT(cv::norm(back->K, r->intrinsics.K), 1e-9);
+  EXPECT_LT(cv::norm(back->D, r->intrinsics.D), 1e-12);
+  EXPECT_EQ(back->imageSize, set_->imageSize);
+  std::filesystem::remove(p);
+}
+
+TEST(Intrinsics, ReadsTheLeftCameraOfAStereoFileAndNamesMissingEntries) {
+  StereoCalibration c;
+  c.imageSize = {800, 600};
+  c.K1 = cv::Matx33d(700, 0, 400, 0, 700, 300, 0, 0, 1);
+  c.T = cv::Vec3d(-50, 0, 0);
+  const auto p = std::filesystem::temp_directory_path() / ("pv_intr_st_" + std::to_string(::getpid()) + ".yaml");
+  ASSERT_TRUE(saveCalibration(p, c));
+  auto r = loadIntrinsics(p);
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->K.at<double>(0, 0), 700);
+  EXPECT_EQ(r->imageSize, cv::Size(800, 600));
+  cv::FileStorage fs(p.string(), cv::FileStorage::WRITE);
+  fs << "image_width" << 800 << "image_height" << 600;
+  fs.release();
+  r = loadIntrinsics(p);
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("missing 'K'"), std::string::npos) << r.error().message;
+  std::filesystem::remove(p);
+}
+
+TEST(ViewRejection, DropsTheWorstOutlierOnlyWhenItStandsOut) {
+  std::string why;
+  EXPECT_EQ(worstOutlierView({0.20, 0.21, 0.19, 0.22, 1.2, 0.5}, {}, why), 4);
+  EXPECT_NE(why.find("1.200 px"), std::string::npos) << why;
+  // A tight set keeps its views: the MAD alone would call 0.23 an outlier of 0.2 +- 0.001.
+  EXPECT_EQ(worstOutlierView({0.200, 0.201, 0.199, 0.200, 0.23}, {}, why), -1);
+  // Uniformly bad views all exceed the absolute limit: the worst goes first.
+  EXPECT_EQ(worstOutlierView({1.5, 1.6, 1.55, 1.52}, {}, why), 1);
+  ViewRejection loose;
+  loose.maxViewRms = 10;
+  EXPECT_EQ(worstOutlierView({1.5, 1.6, 1.55, 1.52}, loose, why), -1);
 }
 
 TEST(Chessboard, NotFoundInAnImageWithoutBoard) {
