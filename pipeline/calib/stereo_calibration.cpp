@@ -73,6 +73,27 @@ std::string listNotFound(const std::vector<StereoViewReport>& reports) {
   return s;
 }
 
+// Per-view and overall |y_left - y_right| after rectification with the final calibration;
+// rejected views are measured too (it shows why they were rejected) but not counted.
+void measureEpipolar(const std::vector<StereoViewInput>& views, StereoCalibResult& result) {
+  const Rectification rect = computeRectification(result.calib);
+  std::vector<cv::Point2f> allL, allR, rl, rr;
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (views[i].cornersLeft.empty() || views[i].cornersRight.empty()) continue;
+    rectifyPoints(result.calib, rect, false, views[i].cornersLeft, rl);
+    rectifyPoints(result.calib, rect, true, views[i].cornersRight, rr);
+    const RowDisparity view = rowDisparity(rl, rr);
+    result.views[i].epipolarMean = view.mean;
+    result.views[i].epipolarMax = view.max;
+    if (!result.views[i].used) continue;
+    allL.insert(allL.end(), rl.begin(), rl.end());
+    allR.insert(allR.end(), rr.begin(), rr.end());
+  }
+  const RowDisparity rd = rowDisparity(allL, allR);
+  result.epipolarMean = rd.mean;
+  result.epipolarMax = rd.max;
+}
+
 }  // namespace
 
 bool detectChessboard(const cv::Mat& gray, cv::Size inner, std::vector<cv::Point2f>& corners) {
@@ -177,22 +198,7 @@ Expected<StereoCalibResult> calibrateStereo(const std::vector<StereoViewInput>& 
   result.rmsRight = pass.rmsRight;
   result.usedViews = static_cast<int>(active.size());
 
-  const Rectification rect = computeRectification(result.calib);
-  std::vector<cv::Point2f> allL, allR, rl, rr;
-  for (size_t i = 0; i < views.size(); ++i) {
-    if (views[i].cornersLeft.empty() || views[i].cornersRight.empty()) continue;
-    rectifyPoints(result.calib, rect, false, views[i].cornersLeft, rl);
-    rectifyPoints(result.calib, rect, true, views[i].cornersRight, rr);
-    const RowDisparity view = rowDisparity(rl, rr);
-    result.views[i].epipolarMean = view.mean;
-    result.views[i].epipolarMax = view.max;
-    if (!result.views[i].used) continue;
-    allL.insert(allL.end(), rl.begin(), rl.end());
-    allR.insert(allR.end(), rr.begin(), rr.end());
-  }
-  const RowDisparity rd = rowDisparity(allL, allR);
-  result.epipolarMean = rd.mean;
-  result.epipolarMax = rd.max;
+  measureEpipolar(views, result);
   return result;
 }
 

@@ -61,7 +61,13 @@ Expected<cv::Matx44d> readCameraToRobot(const std::string& path) {
     if (f.isOpened()) f["camera_to_robot"] >> m;
     if (m.rows != 4 || m.cols != 4) return fail(Errc::kParse, path + ": no 4x4 'camera_to_robot' matrix");
     m.convertTo(m, CV_64F);
-    return cv::Matx44d(m);
+    // Checked here, before the stereo calibration runs, with the calibration file's own rule.
+    StereoCalibration probe;
+    probe.imageSize = {1, 1};
+    probe.T = cv::Vec3d(1, 0, 0);
+    probe.cameraToRobot = cv::Matx44d(m);
+    if (auto ok = probe.validate(); !ok) return fail(Errc::kInvalidArgument, path + ": " + ok.error().message);
+    return probe.cameraToRobot;
   } catch (const cv::Exception& e) {
     return fail(Errc::kParse, path + ": " + e.what());
   }

@@ -93,7 +93,10 @@ void writeRigidPairs(const std::string& file, const cv::Matx44d& T, int n) {
 TEST_F(CalibrateCli, StereoOnTheOpencvDocPairsMeetsTheTargets) {
   SKIP_WITHOUT_DATA();
   const std::string out = path("stereo.yaml");
-  const CliRun r = run(stereoArgs(out) + " --json --max-rms 0.5 --max-epipolar 0.5");
+  cv::FileStorage c2r(path("c2r.yaml"), cv::FileStorage::WRITE);
+  c2r << "camera_to_robot" << cv::Mat(truthCameraToRobot());
+  c2r.release();
+  const CliRun r = run(stereoArgs(out) + " --json --max-rms 0.5 --max-epipolar 0.5 --camera-to-robot " + path("c2r.yaml"));
   ASSERT_EQ(r.rc, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_TRUE(j["ok"].get<bool>());
@@ -113,7 +116,8 @@ TEST_F(CalibrateCli, StereoOnTheOpencvDocPairsMeetsTheTargets) {
   auto calib = loadCalibration(out);
   ASSERT_TRUE(calib) << calib.error().message;
   EXPECT_EQ(calib->imageSize, cv::Size(640, 480));
-  EXPECT_LT(cv::norm(cv::Mat(calib->cameraToRobot), cv::Mat(cv::Matx44d::eye())), 1e-12);
+  EXPECT_LT(cv::norm(cv::Mat(calib->cameraToRobot), cv::Mat(truthCameraToRobot())), 1e-12);
+  EXPECT_EQ(j["camera_to_robot"].get<std::string>(), "from " + path("c2r.yaml"));
   EXPECT_NEAR(cv::norm(calib->T), j["baseline"].get<double>(), 1e-9);
 }
 
@@ -123,6 +127,7 @@ TEST_F(CalibrateCli, RobotCalibrationSurvivesAStereoRecalibration) {
   ASSERT_EQ(run(stereoArgs(out)).rc, 0);
   const auto before = loadCalibration(out);
   ASSERT_TRUE(before);
+  EXPECT_LT(cv::norm(cv::Mat(before->cameraToRobot), cv::Mat(cv::Matx44d::eye())), 1e-12);  // none given yet
   const cv::Matx44d truth = truthCameraToRobot();
   writeRigidPairs(path("pairs.csv"), truth, 12);
   CliRun r = run("robot --pairs " + path("pairs.csv") + " --calib " + out + " --json");
@@ -171,6 +176,13 @@ TEST_F(CalibrateCli, StereoInputErrorsExitTwoNamingTheFiles) {
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("image sizes differ"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("r1.png is 320x240"), std::string::npos) << r.err;
+
+  cv::FileStorage skew(path("skew.yaml"), cv::FileStorage::WRITE);
+  skew << "camera_to_robot" << cv::Mat(cv::Matx44d(2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1));
+  skew.release();
+  r = run(stereoArgs(path("s.yaml")) + " --camera-to-robot " + path("skew.yaml"));
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("skew.yaml: camera_to_robot rotation part is not a rotation"), std::string::npos) << r.err;
 
   r = run("stereo --board 9by6 --square 25 --left x --right y --out " + path("s.yaml"));
   EXPECT_EQ(r.rc, 2);

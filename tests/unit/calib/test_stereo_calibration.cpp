@@ -42,16 +42,13 @@ StereoViewSet* OpencvDocPairs::set_ = nullptr;
 
 }  // namespace
 
-TEST_F(OpencvDocPairs, FindsTheBoardInEveryImage) {
+TEST_F(OpencvDocPairs, FindsEveryBoardAndMeetsTheReprojectionAndEpipolarTargets) {
   ASSERT_EQ(set_->views.size(), 13u);
   EXPECT_EQ(set_->imageSize, cv::Size(640, 480));
   for (const auto& v : set_->views) {
     EXPECT_EQ(v.cornersLeft.size(), 54u) << v.left;
     EXPECT_EQ(v.cornersRight.size(), 54u) << v.right;
   }
-}
-
-TEST_F(OpencvDocPairs, MeetsTheReprojectionAndEpipolarTargets) {
   auto r = calibrateStereo(set_->views, set_->imageSize, kSpec, {});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_LE(r->rms, 0.5);
@@ -72,10 +69,14 @@ TEST_F(OpencvDocPairs, MeetsTheReprojectionAndEpipolarTargets) {
   }
 }
 
-TEST_F(OpencvDocPairs, RejectsAViewWithDisplacedCorners) {
+// One calibration run for both kinds of bad views (each run costs seconds).
+TEST_F(OpencvDocPairs, RejectsDisplacedCornersAndReportsViewsWithoutTheBoard) {
   std::vector<StereoViewInput> views = set_->views;
   // A detection gone wrong: one row of the right board 3 px off.
   for (int c = 0; c < kBoard.width; ++c) views[5].cornersRight[static_cast<size_t>(2 * kBoard.width + c)].y += 3.0f;
+  views[0].cornersLeft.clear();
+  views[1].cornersLeft.clear();
+  views[1].cornersRight.clear();
   auto r = calibrateStereo(views, set_->imageSize, kSpec, {});
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_FALSE(r->views[5].used);
@@ -83,20 +84,13 @@ TEST_F(OpencvDocPairs, RejectsAViewWithDisplacedCorners) {
   EXPECT_GT(r->views[5].epipolarMax, 2.0);
   EXPECT_LE(r->rms, 0.5);
   EXPECT_LE(r->epipolarMean, 0.5);
-}
 
-TEST_F(OpencvDocPairs, ReportsViewsWithoutTheBoard) {
-  std::vector<StereoViewInput> views = set_->views;
-  views[0].cornersLeft.clear();
-  views[1].cornersLeft.clear();
-  views[1].cornersRight.clear();
-  auto r = calibrateStereo(views, set_->imageSize, kSpec, {});
-  ASSERT_TRUE(r) << r.error().message;
   EXPECT_FALSE(r->views[0].foundLeft);
   EXPECT_TRUE(r->views[0].foundRight);
   EXPECT_EQ(r->views[0].rejected, "board not found in the left image");
   EXPECT_EQ(r->views[1].rejected, "board not found in the left and right images");
   EXPECT_EQ(r->views[0].rms, -1);
+  EXPECT_EQ(r->views[0].epipolarMean, -1);
 }
 
 TEST_F(OpencvDocPairs, RefusesTooFewViewsNamingTheFilesWithoutTheBoard) {
