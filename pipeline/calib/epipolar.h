@@ -19,15 +19,16 @@ struct RowDisparity {
 // Over corresponding points left[i] <-> right[i] (sizes must match). Allocates nothing.
 RowDisparity rowDisparity(std::span<const cv::Point2f> left, std::span<const cv::Point2f> right);
 
-// Rectification of a calibration (cv::stereoRectify, CALIB_ZERO_DISPARITY, alpha -1).
-struct Rectification {
+// Rectifying transforms of a calibration for points (cv::stereoRectify, CALIB_ZERO_DISPARITY,
+// alpha -1); the image rectification of the range stage is pipeline/stereo/rectify.h.
+struct PointRectification {
   cv::Mat R1, R2, P1, P2, Q;
 };
-Rectification computeRectification(const StereoCalibration& calib);
+PointRectification computePointRectification(const StereoCalibration& calib);
 
 // Raw pixel points of the left (right) camera -> rectified pixels (cv::undistortPoints with
 // R1/P1 or R2/P2). `out` is resized.
-void rectifyPoints(const StereoCalibration& calib, const Rectification& rect, bool rightCamera,
+void rectifyPoints(const StereoCalibration& calib, const PointRectification& rect, bool rightCamera,
                    std::span<const cv::Point2f> in, std::vector<cv::Point2f>& out);
 
 }  // namespace pv

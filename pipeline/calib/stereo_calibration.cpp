@@ -76,7 +76,7 @@ std::string listNotFound(const std::vector<StereoViewReport>& reports) {
 // Per-view and overall |y_left - y_right| after rectification with the final calibration;
 // rejected views are measured too (it shows why they were rejected) but not counted.
 void measureEpipolar(const std::vector<StereoViewInput>& views, StereoCalibResult& result) {
-  const Rectification rect = computeRectification(result.calib);
+  const PointRectification rect = computePointRectification(result.calib);
   std::vector<cv::Point2f> allL, allR, rl, rr;
   for (size_t i = 0; i < views.size(); ++i) {
     if (views[i].cornersLeft.empty() || views[i].cornersRight.empty()) continue;

@@ -59,7 +59,7 @@ TEST(Epipolar, ExactCalibrationPutsCorrespondingPointsOnOneRow) {
   const StereoCalibration c = synthetic();
   std::vector<cv::Point2f> l, r, rl, rr;
   project(c, l, r);
-  const Rectification rect = computeRectification(c);
+  const PointRectification rect = computePointRectification(c);
   rectifyPoints(c, rect, false, l, rl);
   rectifyPoints(c, rect, true, r, rr);
   ASSERT_EQ(rl.size(), l.size());
@@ -78,7 +78,7 @@ TEST(Epipolar, AWrongCalibrationShowsAsRowDisparity) {
   cv::Mat dR;
   cv::Rodrigues(cv::Vec3d(0.001, 0, 0), dR);  // 0.06 degrees about the baseline-normal axis
   wrong.R = cv::Matx33d(dR) * truth.R;
-  const Rectification rect = computeRectification(wrong);
+  const PointRectification rect = computePointRectification(wrong);
   rectifyPoints(wrong, rect, false, l, rl);
   rectifyPoints(wrong, rect, true, r, rr);
   EXPECT_GT(rowDisparity(rl, rr).mean, 1.0);
