@@ -1,7 +1,7 @@
 #pragma once
 // Image-to-robot mapping of the 2-D mode: the least-squares affine fit
 // T = [x y theta]^T [u v 1]^+ over measured point pairs (seed 001, eq. 3), into a
-// PlaneCalibration (plane_calibration.h).
+// PlaneCalibration (plane_calibration.h). Pure functions, callable from any thread.
 
 #include <cmath>
 #include <limits>

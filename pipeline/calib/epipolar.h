@@ -1,6 +1,7 @@
 #pragma once
 // Epipolar error of a rectified stereo pair: after rectification corresponding points lie on
 // the same image row, so |y_left - y_right| measures what is left of the calibration error.
+// Pure functions, callable from any thread.
 
 #include <span>
 

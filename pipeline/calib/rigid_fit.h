@@ -1,6 +1,7 @@
 #pragma once
 // Camera-to-robot from measured 3-D point pairs: the rigid least-squares transform
 // (rotation + translation, no scale) that maps camera-frame points onto robot-frame points.
+// Pure functions, callable from any thread.
 
 #include <span>
 

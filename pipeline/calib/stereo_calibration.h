@@ -2,7 +2,8 @@
 // Stereo calibration from chessboard views (DESIGN.md §6 `calibrate stereo`): corner
 // detection, intrinsics of each camera, the stereo extrinsics, and rejection of bad views
 // (board not found, or a per-view reprojection error that is an outlier: drop the worst,
-// recalibrate, repeat), with a per-view report.
+// recalibrate, repeat), with a per-view report. Calibration takes seconds of CPU: call it from
+// a tool or a worker thread, never from the real-time path. No shared state.
 
 #include <string>
 #include <vector>
