@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pipeline/calib/epipolar.h"
+#include "pipeline/calib/view_rejection.h"
 
 namespace pv {
 namespace {
@@ -63,28 +64,6 @@ Pass runPass(const std::vector<StereoViewInput>& views, const std::vector<size_t
   return p;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2.0;
-}
-
-// The index (into `scores`) of the worst outlier, or -1; `why` explains the verdict.
-int worstOutlier(const std::vector<double>& scores, const StereoCalibOptions& o, std::string& why) {
-  const double med = median(scores);
-  std::vector<double> dev;
-  for (double s : scores) dev.push_back(std::abs(s - med));
-  const double sigma = 1.4826 * median(dev);
-  const double limit = std::min(o.maxViewRms, std::max(med + o.outlierSigmas * sigma, o.outlierRatio * med));
-  const auto worst = std::max_element(scores.begin(), scores.end());
-  if (*worst <= limit) return -1;
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "outlier: per-view RMS %.3f px above the limit %.3f px (median %.3f px)", *worst,
-                limit, med);
-  why = buf;
-  return static_cast<int>(worst - scores.begin());
-}
-
 std::string listNotFound(const std::vector<StereoViewReport>& reports) {
   std::string s;
   for (const auto& r : reports) {
@@ -92,6 +71,27 @@ std::string listNotFound(const std::vector<StereoViewReport>& reports) {
     if (!r.foundRight) s += (s.empty() ? "" : ", ") + r.right;
   }
   return s;
+}
+
+// Per-view and overall |y_left - y_right| after rectification with the final calibration;
+// rejected views are measured too (it shows why they were rejected) but not counted.
+void measureEpipolar(const std::vector<StereoViewInput>& views, StereoCalibResult& result) {
+  const PointRectification rect = computePointRectification(result.calib);
+  std::vector<cv::Point2f> allL, allR, rl, rr;
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (views[i].cornersLeft.empty() || views[i].cornersRight.empty()) continue;
+    rectifyPoints(result.calib, rect, false, views[i].cornersLeft, rl);
+    rectifyPoints(result.calib, rect, true, views[i].cornersRight, rr);
+    const RowDisparity view = rowDisparity(rl, rr);
+    result.views[i].epipolarMean = view.mean;
+    result.views[i].epipolarMax = view.max;
+    if (!result.views[i].used) continue;
+    allL.insert(allL.end(), rl.begin(), rl.end());
+    allR.insert(allR.end(), rr.begin(), rr.end());
+  }
+  const RowDisparity rd = rowDisparity(allL, allR);
+  result.epipolarMean = rd.mean;
+  result.epipolarMax = rd.max;
 }
 
 }  // namespace
@@ -107,9 +107,14 @@ bool detectChessboard(const cv::Mat& gray, cv::Size inner, std::vector<cv::Point
   }
   corners.clear();
   // The sector-based detector copes with blur and strong perspective where the classic one
-  // gives up; its corners are already sub-pixel. (EXHAUSTIVE would cost seconds per image.)
-  if (cv::findChessboardCornersSB(gray, inner, corners, cv::CALIB_CB_ACCURACY))
+  // gives up; its corners are already sub-pixel. The quick pass first: ACCURACY triples the
+  // time spent on an image without a board (EXHAUSTIVE would cost seconds).
+  if (cv::findChessboardCornersSB(gray, inner, corners, 0)) {
+    std::vector<cv::Point2f> refined;
+    if (cv::findChessboardCornersSB(gray, inner, refined, cv::CALIB_CB_ACCURACY) && refined.size() == corners.size())
+      corners.swap(refined);
     return true;
+  }
   corners.clear();
   return false;
 }
@@ -176,7 +181,7 @@ Expected<StereoCalibResult> calibrateStereo(const std::vector<StereoViewInput>& 
       }
       if (active.size() <= minViews) break;
       std::string why;
-      const int worst = worstOutlier(pass.perStereo, options, why);
+      const int worst = worstOutlierView(pass.perStereo, options.rejection, why);
       if (worst < 0) break;
       result.views[active[static_cast<size_t>(worst)]].rejected = why;
       active.erase(active.begin() + worst);
@@ -193,22 +198,7 @@ Expected<StereoCalibResult> calibrateStereo(const std::vector<StereoViewInput>& 
   result.rmsRight = pass.rmsRight;
   result.usedViews = static_cast<int>(active.size());
 
-  const Rectification rect = computeRectification(result.calib);
-  std::vector<cv::Point2f> allL, allR, rl, rr;
-  for (size_t i = 0; i < views.size(); ++i) {
-    if (views[i].cornersLeft.empty() || views[i].cornersRight.empty()) continue;
-    rectifyPoints(result.calib, rect, false, views[i].cornersLeft, rl);
-    rectifyPoints(result.calib, rect, true, views[i].cornersRight, rr);
-    const RowDisparity view = rowDisparity(rl, rr);
-    result.views[i].epipolarMean = view.mean;
-    result.views[i].epipolarMax = view.max;
-    if (!result.views[i].used) continue;
-    allL.insert(allL.end(), rl.begin(), rl.end());
-    allR.insert(allR.end(), rr.begin(), rr.end());
-  }
-  const RowDisparity rd = rowDisparity(allL, allR);
-  result.epipolarMean = rd.mean;
-  result.epipolarMax = rd.max;
+  measureEpipolar(views, result);
   return result;
 }
 

@@ -2,7 +2,8 @@
 // Stereo calibration from chessboard views (DESIGN.md §6 `calibrate stereo`): corner
 // detection, intrinsics of each camera, the stereo extrinsics, and rejection of bad views
 // (board not found, or a per-view reprojection error that is an outlier: drop the worst,
-// recalibrate, repeat), with a per-view report.
+// recalibrate, repeat), with a per-view report. Calibration takes seconds of CPU: call it from
+// a tool or a worker thread, never from the real-time path. No shared state.
 
 #include <string>
 #include <vector>
@@ -11,6 +12,7 @@
 
 #include "common/error.h"
 #include "config/calibration.h"
+#include "pipeline/calib/view_rejection.h"
 
 namespace pv {
 
@@ -49,9 +51,7 @@ struct StereoViewReport {
 
 struct StereoCalibOptions {
   int minViews = 5;             // never reject below this many views
-  double maxViewRms = 1.0;      // px: a view above this is always an outlier
-  double outlierSigmas = 3.0;   // outlier: above median + k * 1.4826 * MAD ...
-  double outlierRatio = 2.0;    // ... and above this many times the median
+  ViewRejection rejection;
   bool rationalModel = false;   // 8 distortion coefficients instead of 5
   bool fixK3 = false;           // keep k3 at 0 (narrow lenses, few views)
 };

@@ -16,6 +16,7 @@
 
 #include "common/files.h"
 #include "config/calibration.h"
+#include "pipeline/calib/camera_calibration.h"
 #include "pipeline/calib/plane_calibration.h"
 
 namespace pv {
@@ -92,7 +93,10 @@ void writeRigidPairs(const std::string& file, const cv::Matx44d& T, int n) {
 TEST_F(CalibrateCli, StereoOnTheOpencvDocPairsMeetsTheTargets) {
   SKIP_WITHOUT_DATA();
   const std::string out = path("stereo.yaml");
-  const CliRun r = run(stereoArgs(out) + " --json --max-rms 0.5 --max-epipolar 0.5");
+  cv::FileStorage c2r(path("c2r.yaml"), cv::FileStorage::WRITE);
+  c2r << "camera_to_robot" << cv::Mat(truthCameraToRobot());
+  c2r.release();
+  const CliRun r = run(stereoArgs(out) + " --json --max-rms 0.5 --max-epipolar 0.5 --camera-to-robot " + path("c2r.yaml"));
   ASSERT_EQ(r.rc, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_TRUE(j["ok"].get<bool>());
@@ -112,7 +116,8 @@ TEST_F(CalibrateCli, StereoOnTheOpencvDocPairsMeetsTheTargets) {
   auto calib = loadCalibration(out);
   ASSERT_TRUE(calib) << calib.error().message;
   EXPECT_EQ(calib->imageSize, cv::Size(640, 480));
-  EXPECT_LT(cv::norm(cv::Mat(calib->cameraToRobot), cv::Mat(cv::Matx44d::eye())), 1e-12);
+  EXPECT_LT(cv::norm(cv::Mat(calib->cameraToRobot), cv::Mat(truthCameraToRobot())), 1e-12);
+  EXPECT_EQ(j["camera_to_robot"].get<std::string>(), "from " + path("c2r.yaml"));
   EXPECT_NEAR(cv::norm(calib->T), j["baseline"].get<double>(), 1e-9);
 }
 
@@ -122,6 +127,7 @@ TEST_F(CalibrateCli, RobotCalibrationSurvivesAStereoRecalibration) {
   ASSERT_EQ(run(stereoArgs(out)).rc, 0);
   const auto before = loadCalibration(out);
   ASSERT_TRUE(before);
+  EXPECT_LT(cv::norm(cv::Mat(before->cameraToRobot), cv::Mat(cv::Matx44d::eye())), 1e-12);  // none given yet
   const cv::Matx44d truth = truthCameraToRobot();
   writeRigidPairs(path("pairs.csv"), truth, 12);
   CliRun r = run("robot --pairs " + path("pairs.csv") + " --calib " + out + " --json");
@@ -170,6 +176,13 @@ TEST_F(CalibrateCli, StereoInputErrorsExitTwoNamingTheFiles) {
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("image sizes differ"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("r1.png is 320x240"), std::string::npos) << r.err;
+
+  cv::FileStorage skew(path("skew.yaml"), cv::FileStorage::WRITE);
+  skew << "camera_to_robot" << cv::Mat(cv::Matx44d(2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1));
+  skew.release();
+  r = run(stereoArgs(path("s.yaml")) + " --camera-to-robot " + path("skew.yaml"));
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("skew.yaml: camera_to_robot rotation part is not a rotation"), std::string::npos) << r.err;
 
   r = run("stereo --board 9by6 --square 25 --left x --right y --out " + path("s.yaml"));
   EXPECT_EQ(r.rc, 2);
@@ -256,6 +269,32 @@ TEST_F(CalibrateCli, PlaneCalibrationFromMeasuredPairs) {
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(path("few.yaml")));
+}
+
+TEST_F(CalibrateCli, CameraIntrinsicsGoIntoThePlaneCalibration) {
+  SKIP_WITHOUT_DATA();
+  CliRun r = run("camera --board 9x6 --square 25 --images '" + kData + "/left[0-9]*.jpg' --out " + path("cam.yaml") +
+                 " --json");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_LE(j["rms_px"].get<double>(), 0.5);
+  EXPECT_EQ(j["views"].size(), 13u);
+  auto cam = loadIntrinsics(path("cam.yaml"));
+  ASSERT_TRUE(cam) << cam.error().message;
+
+  ASSERT_TRUE(writeFileAtomic(path("p.csv"), "u v x y theta\n0 0 0 0 90\n600 0 0 -240 90\n0 400 -160 0 90\n"
+                                             "600 400 -160 -240 90\n"));
+  r = run("robot --plane --pairs " + path("p.csv") + " --out " + path("plane.yaml") + " --intrinsics " +
+          path("cam.yaml"));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("RMSE:"), std::string::npos) << r.out;
+  auto plane = loadPlaneCalibration(path("plane.yaml"));
+  ASSERT_TRUE(plane) << plane.error().message;
+  EXPECT_LT(cv::norm(plane->K, cam->K), 1e-9);
+  EXPECT_EQ(plane->imageSize, cv::Size(640, 480));
+  ASSERT_TRUE(plane->theta);
+  EXPECT_NEAR(imageToRobot(*plane, 300, 200, 0).rz, 90, 1e-6);
+  EXPECT_NEAR(imageToRobot(*plane, 300, 200, 0).x, -80, 1e-6);
 }
 
 }  // namespace pv
