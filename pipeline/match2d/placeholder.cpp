@@ -1,1 +1,0 @@
-// 2-D sorting mode: NCC and shape template matching, part classification.
