@@ -25,3 +25,20 @@ int scorePoseEarly(const cv::Mat& responses, int imageRows, std::span<const cont
                    int x, int y, int needed);
 
 }  // namespace pv::match2d
+
+namespace pv::match2d {
+
+// fitToEdges of pipeline/contour with the scale as a fourth unknown (a scale range needs
+// it): Gauss-Newton on (x, y, angle, scale) with Huber weights over the same point-to-edge
+// residuals (strongest gradient maximum of the expected direction along each normal).
+// Angles in the contour convention (positive = clockwise on screen).
+struct SimilarityFit {
+  contour::Pose2 pose;
+  double scale = 1;
+  int inliers = 0;
+  double rmsPx = 0;
+};
+SimilarityFit fitSimilarity(const cv::Mat& gx, const cv::Mat& gy, std::span<const contour::ContourPoint> tmpl,
+                            contour::Pose2 start, double scale, const contour::FitParams& params);
+
+}  // namespace pv::match2d

@@ -82,13 +82,14 @@ double ShapeMatcher::scaleStep(int level) const {
   return 1.0 / std::max(levels_[level].radius, 1.0);
 }
 
-void ShapeMatcher::prepare(const cv::Mat& gray, int level, ImageLevel& out) const {
+void ShapeMatcher::prepare(const cv::Mat& gray, int level, int top, ImageLevel& out) const {
   cv::Mat codes, dilated;
   contour::computeEdgeCodes(gray, static_cast<float>(params_.minContrast), true, out.gx, out.gy, codes);
-  contour::dilateCodes(codes, 1, dilated);
+  // The top level is searched on a coarse grid, so edges are widened by a pixel there; below,
+  // the grid is fine and an exact hit keeps textured parts from scoring wrong poses high.
+  contour::dilateCodes(codes, level == top ? 1 : 0, dilated);
   contour::computeResponses(dilated, rule_, out.responses);
   out.rows = gray.rows;
-  (void)level;
 }
 
 std::vector<Match> ShapeMatcher::coarse(const ImageLevel& img, int level) const {
@@ -113,7 +114,7 @@ std::vector<Match> ShapeMatcher::coarse(const ImageLevel& img, int level) const 
           if (mp[x] > bp[x]) { bp[x] = mp[x]; ip[x] = idx; }
       }
     }
-  const int needed = static_cast<int>(std::ceil((params_.minScore - kCoarseSlack) * n));
+  const int needed = std::max(1, static_cast<int>(std::ceil((params_.minScore - kCoarseSlack) * n)));
   cv::Mat dil;
   cv::dilate(best, dil, cv::Mat());
   std::vector<Match> peaks;
@@ -126,7 +127,40 @@ std::vector<Match> ShapeMatcher::coarse(const ImageLevel& img, int level) const 
     }
   MatchParams p = params_;
   p.maxMatches = 2 * params_.maxMatches + 4;
-  return suppressOverlaps(std::move(peaks), std::min(size_.width, size_.height) / double(1 << level), p);
+  const auto places = suppressOverlaps(std::move(peaks), std::min(size_.width, size_.height) / double(1 << level), p);
+  // The top level is small and forgiving, so a wrong pose can win at the right place (a
+  // half-symmetric part, a scale range). Every place therefore goes down with its best few
+  // poses that are clearly apart, and the finer levels decide.
+  std::vector<Match> out;
+  std::vector<std::vector<contour::PlacedPoint>> poses(scales.size() * angles.size());
+  for (size_t si = 0; si < scales.size(); ++si)
+    for (int ai = 0; ai < nA; ++ai) contour::placeTemplate(pts, -angles[ai], scales[si], poses[si * nA + ai]);
+  for (const Match& place : places) {
+    std::vector<Match> local;
+    for (size_t i = 0; i < poses.size(); ++i) {
+      int bestV = -1, bx = 0, by = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int v = scorePoseEarly(img.responses, img.rows, poses[i], int(place.x) + dx, int(place.y) + dy, needed);
+          if (v > bestV) { bestV = v; bx = dx; by = dy; }
+        }
+      if (bestV >= needed)
+        local.push_back({place.x + bx, place.y + by, angles[i % nA], scales[i / nA], double(bestV) / n});
+    }
+    std::sort(local.begin(), local.end(), [](const Match& a, const Match& b) { return a.score > b.score; });
+    const double step = angleStep(level);
+    std::vector<Match> chosen;
+    for (const Match& m : local) {
+      const bool near = std::any_of(chosen.begin(), chosen.end(), [&](const Match& c) {
+        return angleDiffDeg(c.angle, m.angle) <= 2.5 * step;
+      });
+      if (near) continue;
+      chosen.push_back(m);
+      if (chosen.size() >= 4) break;
+    }
+    out.insert(out.end(), chosen.begin(), chosen.end());
+  }
+  return out;
 }
 
 Match ShapeMatcher::refine(const std::vector<cv::Mat>& gray, int top, Match cand) const {
@@ -143,14 +177,14 @@ Match ShapeMatcher::refine(const std::vector<cv::Mat>& gray, int top, Match cand
     const cv::Rect roi = cv::Rect(x - half, y - half, 2 * half + 1, 2 * half + 1) &
                          cv::Rect(0, 0, gray[l].cols, gray[l].rows);
     if (roi.width < 8 || roi.height < 8) return cand;
-    prepare(gray[l](roi), l, img);
+    prepare(gray[l](roi), l, top, img);
     off = roi.tl();
     const auto& pts = levels_[l].pts;
-    const double step = angleStep(l), sstep = scaleStep(l);
+    const double step = 0.5 * angleStep(l), sstep = 0.5 * scaleStep(l);
     int best = -1, bx = x, by = y;
     Match bestPose = cand;
-    for (int k = -2; k <= 2; ++k)
-      for (int ks = scaleRange ? -1 : 0; ks <= (scaleRange ? 1 : 0); ++ks) {
+    for (int k = -4; k <= 4; ++k)
+      for (int ks = scaleRange ? -2 : 0; ks <= (scaleRange ? 2 : 0); ++ks) {
         const double a = cand.angle + k * step;
         const double s = std::clamp(cand.scale + ks * sstep, params_.scaleMin, params_.scaleMax);
         contour::placeTemplate(pts, -a, s, placed);
@@ -165,10 +199,12 @@ Match ShapeMatcher::refine(const std::vector<cv::Mat>& gray, int top, Match cand
     cand.score = double(best) / pts.size();
     x = bx;
     y = by;
-    if (cand.score < params_.minScore - kCoarseSlack) return cand;  // lost on the way down
+    // Exact hits score lower than the final measure; only a pose that lost most of its
+    // points is given up here.
+    if (cand.score < 0.5 * (params_.minScore - kCoarseSlack)) return cand;
   }
   if (top == 0) {  // no pyramid: the top level is the full image
-    prepare(gray[0], 0, img);
+    prepare(gray[0], 0, 0, img);
     off = {0, 0};
   }
   // Full resolution: least-squares fit of the contour to the edges.
@@ -178,21 +214,31 @@ Match ShapeMatcher::refine(const std::vector<cv::Mat>& gray, int top, Match cand
   fp.minMagnitude = static_cast<float>(params_.minContrast);
   fp.ignorePolarity = rule_.ignorePolarity;
   const contour::Pose2 start{double(x - off.x), double(y - off.y), -cand.angle};
-  const contour::FitResult fit = contour::fitToEdges(img.gx, img.gy, pts, start, cand.scale, fp);
+  SimilarityFit fit;
+  if (scaleRange) {
+    fit = fitSimilarity(img.gx, img.gy, pts, start, cand.scale, fp);
+  } else {
+    const contour::FitResult f = contour::fitToEdges(img.gx, img.gy, pts, start, cand.scale, fp);
+    fit.pose = f.pose;
+    fit.scale = cand.scale;
+    fit.inliers = f.inliers;
+  }
   cand.x = x;
   cand.y = y;
   const bool sane = std::hypot(fit.pose.x - start.x, fit.pose.y - start.y) < 3.0 &&
                     std::abs(fit.pose.angleDeg - start.angleDeg) < 2 * angleStep(0) + 1.0 &&
+                    std::abs(fit.scale - cand.scale) < 3 * scaleStep(0) &&
                     fit.inliers >= static_cast<int>(pts.size()) / 4;
   if (sane) {
     cand.x = fit.pose.x + off.x;
     cand.y = fit.pose.y + off.y;
     cand.angle = -fit.pose.angleDeg;
+    cand.scale = std::clamp(fit.scale, params_.scaleMin, params_.scaleMax);
+  } else {
+    fp.iterations = 0;  // score the discrete pose as it is
+    fit.inliers = contour::fitToEdges(img.gx, img.gy, pts, start, cand.scale, fp).inliers;
   }
-  contour::placeTemplate(pts, -cand.angle, cand.scale, placed);
-  const int s = scorePoseEarly(img.responses, img.rows, placed, cvRound(cand.x) - off.x,
-                               cvRound(cand.y) - off.y, 0);
-  cand.score = double(s) / pts.size();
+  cand.score = double(fit.inliers) / pts.size();
   cand.angle = normalizeAngle(cand.angle, params_);
   return cand;
 }
@@ -210,7 +256,7 @@ Expected<std::vector<Match>> ShapeMatcher::find(const cv::Mat& image) const {
   std::vector<cv::Mat> gray;
   buildPyramid(image, top, gray);
   ImageLevel topLevel;
-  prepare(gray[top], top, topLevel);
+  prepare(gray[top], top, top, topLevel);
   const auto cands = coarse(topLevel, top);
   std::vector<Match> out;
   for (const Match& c : cands) {

@@ -5,8 +5,9 @@
 // The top level is scored densely for every pose of a coarse rotation/scale grid; candidates
 // are refined level by level with scores that stop as soon as a pose cannot beat the best
 // one (early termination), and on the full-resolution image by a least-squares fit of the
-// contour to the edges (sub-pixel, sub-degree). Score = share of contour points that find an
-// edge of their direction (+-45 degrees) within one pixel.
+// contour to the edges (sub-pixel, sub-degree; the scale too when a scale range is searched).
+// Score = share of contour points that find an edge of their direction (+-45 degrees) within
+// one pixel along their normal at the final pose.
 
 #include <vector>
 
@@ -42,7 +43,7 @@ class ShapeMatcher {
   };
   ShapeMatcher() = default;
   int levelsFor(cv::Size image) const;
-  void prepare(const cv::Mat& gray, int level, ImageLevel& out) const;
+  void prepare(const cv::Mat& gray, int level, int top, ImageLevel& out) const;
   double angleStep(int level) const;
   double scaleStep(int level) const;
   std::vector<Match> coarse(const ImageLevel& img, int level) const;
