@@ -4,7 +4,8 @@
 // (full-resolution remap, StereoBM at full resolution, reprojectImageTo3D).
 //
 //   bench_range [--dataset DIR] [--scenes N] [--seed S] [--threads T] [--quick]
-// Without --dataset the scenes are rendered in memory by the cell simulator.
+// Without --dataset the scenes are rendered in memory by the cell simulator. --threads 1
+// runs OpenCV sequentially, so the CPU times are the whole work whatever else runs.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -36,6 +37,7 @@ struct Variant {
   Downsample downsample;
   int width;
   int block;
+  bool leftRightCheck = true;
 };
 
 struct Summary {
@@ -59,6 +61,7 @@ RangeParams paramsFor(const RangeParams& cell, const Variant& v) {
   p.downsample = v.downsample;
   p.width = v.width;
   p.blockSize = v.block;
+  p.leftRightCheck = v.leftRightCheck;
   if (cell.numDisparities > 0) {
     const double s = static_cast<double>(v.width) / cell.width;
     const int lo = static_cast<int>(std::floor(cell.minDisparity * s));
@@ -249,7 +252,7 @@ int main(int argc, char** argv) {
   for (const auto& s : scenes) faceCount += s.truth.size();
   std::printf("%zu scenes, %zu top faces, %dx%d images, OpenCV threads %d\n\n", scenes.size(), faceCount,
               calib.imageSize.width, calib.imageSize.height, cv::getNumThreads());
-  std::printf("CPU ms of the calling thread per step (the whole work when --threads 0), wall ms of the stage, peer/x = "
+  std::printf("CPU ms of the calling thread per step (the whole work with --threads 1), wall ms of the stage, peer/x = "
               "peer CPU / variant CPU; errors on the top faces (robot z vs truth.json)\n\n");
   std::printf("| variant | rectify | match | filter | points | total CPU ms | wall ms | peer/x | grid valid | face valid "
               "| cell rms mm | median |err| mm | plane |err| mm | max plane |err| | faces plane <= 5 mm | outliers |\n");
@@ -264,9 +267,10 @@ int main(int argc, char** argv) {
         variants.push_back({m, d, w, m == StereoMatcherKind::kBlock ? 9 : 5});
   if (!quick)
     for (int b : {5, 7, 11, 15}) variants.push_back({StereoMatcherKind::kBlock, Downsample::kAreaThenRemap, 320, b});
+  variants.push_back({StereoMatcherKind::kBlock, Downsample::kAreaThenRemap, 320, 9, false});
   for (const Variant& v : variants) {
     const std::string name = matcherName(v.matcher) + std::to_string(v.block) + " " + downsampleName(v.downsample) +
-                             " w" + std::to_string(v.width);
+                             " w" + std::to_string(v.width) + (v.leftRightCheck ? "" : " no-LR");
     printRow(name, runVariant(calib, cell, models, scenes, v), peer.total);
   }
   return 0;

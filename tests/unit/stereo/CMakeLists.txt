@@ -4,7 +4,7 @@ target_include_directories(pv_stereo_synth PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(pv_stereo_synth PUBLIC pv_stereo pv_scene pv_config ${OpenCV_LIBS})
 
 pv_add_test(test_stereo
-  SOURCES test_range_stage.cpp test_kernels.cpp test_pfm.cpp test_rectify.cpp
+  SOURCES test_range_stage.cpp test_kernels.cpp test_pfm.cpp test_rectify.cpp test_range_params.cpp
   DEPS pv_stereo pv_stereo_synth)
 
 # Runs the real pickvision binary.
