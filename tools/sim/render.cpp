@@ -239,9 +239,11 @@ cv::Mat expose(const cv::Mat& radiance, const cv::Mat* vig, const Lighting& ligh
       for (int x = 0; x < img.cols; ++x) {
         double v = light.black + in[x];
         if (noise) {
+          // Sum of four 16-bit uniforms (Irwin-Hall), scaled to unit variance: Gaussian
+          // enough for sensor noise and far cheaper than Box-Muller.
           const std::uint64_t h = hash64(noiseKey, static_cast<std::uint64_t>(y) * img.cols + x);
-          const double u1 = 1.0 - unitFromBits(h), u2 = unitFromBits(mix64(h));
-          const double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+          const double sum = static_cast<double>((h & 0xffff) + ((h >> 16) & 0xffff) + ((h >> 32) & 0xffff) + (h >> 48));
+          const double g = (sum / 65536.0 - 2.0) * 1.7320508075688772;
           v += g * std::sqrt(light.noiseRead * light.noiseRead + light.noiseShot * std::max(0.0, v));
         }
         o[x] = cv::saturate_cast<std::uint8_t>(v);
@@ -260,6 +262,29 @@ SceneRenderer::SceneRenderer(const Rig& rig, const TextureBank& bank, const cv::
   cornersRight_ = cornerRayMap(rig_.right);
   vignetteLeft_ = vignette(cornersLeft_);
   vignetteRight_ = vignette(cornersRight_);
+}
+
+cv::Mat SceneRenderer::surfacePoints(const SimScene& scene) const {
+  std::vector<PreparedBox> boxes;
+  boxes.reserve(scene.boxes.size());
+  for (const SimBox& b : scene.boxes) boxes.emplace_back(b.solid);
+  const CameraModel& cam = rig_.left;
+  const TileCaster caster(boxes, cam);
+  cv::Mat points(cam.size, CV_32FC3);
+  cv::parallel_for_(cv::Range(0, cam.size.height), [&](const cv::Range& rows) {
+    for (int py = rows.start; py < rows.end; ++py) {
+      const auto* c0 = cornersLeft_.ptr<cv::Vec2f>(py);
+      const auto* c1 = cornersLeft_.ptr<cv::Vec2f>(py + 1);
+      auto* out = points.ptr<cv::Vec3f>(py);
+      for (int px = 0; px < cam.size.width; ++px) {
+        const cv::Vec2f n = 0.25f * (c0[px] + c0[px + 1] + c1[px] + c1[px + 1]);
+        const cv::Vec3d local(n[0], n[1], 1.0);
+        const Hit hit = caster.cast(cam.centre, cam.camToRobot * local, px, py);
+        out[px] = cv::Vec3f(local * hit.t);  // camera-frame ray scaled to the hit
+      }
+    }
+  });
+  return points;
 }
 
 StereoImages SceneRenderer::render(const SimScene& scene, const RenderOptions& options) const {
