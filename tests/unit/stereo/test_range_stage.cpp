@@ -184,5 +184,47 @@ TEST(RangeStage, RejectsUnusableCalibrationOrRange) {
   EXPECT_NE(e.error().message.find("swapped"), std::string::npos) << e.error().message;
 }
 
+// How far the top of an isolated box reaches beyond its true edge (mm, worst side), from
+// the cells through the middle of each side that report the top's depth.
+double edgeGrowth(const RangeImage& r, const cv::Rect2d& top, double z) {
+  double worst = 0;
+  const cv::Point2d c(top.x + top.width / 2, top.y + top.height / 2);
+  for (int v = 0; v < r.points.rows; ++v)
+    for (int u = 0; u < r.points.cols; ++u) {
+      const cv::Vec3f q = r.points.at<cv::Vec3f>(v, u);
+      if (std::isnan(q[2]) || std::abs(q[2] - z) > 40) continue;
+      const cv::Vec3d ray =
+          r.R1.t() * cv::Vec3d((u - r.P1Low(0, 2)) / r.P1Low(0, 0), (v - r.P1Low(1, 2)) / r.P1Low(1, 1), 1);
+      const cv::Vec3d p = ray * (z / ray[2]);  // where the cell's ray meets the top's plane
+      const double outX = std::abs(p[0] - c.x) - top.width / 2, outY = std::abs(p[1] - c.y) - top.height / 2;
+      if (outX > 0 && std::abs(p[1] - c.y) < top.height / 2 - 50) worst = std::max(worst, outX);
+      if (outY > 0 && std::abs(p[0] - c.x) < top.width / 2 - 50) worst = std::max(worst, outY);
+    }
+  return worst;
+}
+
+TEST(RangeStage, RaisedTopsKeepTheirEdges) {
+  // The reference geometry: 1280x1024, f 1900 px, matched at 320 (cells of about 6 mm).
+  synth::RigOptions ro;
+  ro.size = {1280, 1024};
+  ro.focalPx = 1900;
+  const StereoCalibration calib = synth::makeRig(ro);
+  synth::Scene scene;
+  const cv::Rect2d top(-300, -200, 600, 400);
+  scene.boxes.push_back({top, 2900});
+  synth::RenderOptions o;
+  o.supersample = 1;
+  o.dotRad = 3.5e-3;  // about 6.6 px dots at full resolution, as the simulator's
+  const synth::Pair pair = synth::render(calib, scene, o);
+  auto stage = RangeStage::create(calib, testParams());
+  ASSERT_TRUE(stage);
+  RangeImage r;
+  ASSERT_TRUE(stage->compute(pair.left, pair.right, r));
+  const double cell = 2900 / r.P1Low(0, 0);
+  const double growth = edgeGrowth(r, top, 2900);
+  std::printf("edge growth %.1f mm (cell %.1f mm)\n", growth, cell);
+  EXPECT_LE(growth, 3 * cell);  // without the left-right check about 6 cells
+}
+
 }  // namespace
 }  // namespace pv
