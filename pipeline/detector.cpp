@@ -2,9 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+
+#include "common/angles.h"
 
 namespace pv {
 namespace {
+
+constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -52,6 +57,7 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
   t = std::chrono::steady_clock::now();
   if (auto ok = position_.position(gray, candidates_, result.objects); !ok) return std::unexpected(ok.error());
   result.timing.positionMs = msSince(t);
+  tried_ = candidates_;
   for (int round = 0; round < kResidualRounds && !result.objects.empty(); ++round) {
     found_.clear();
     for (const Detection& d : result.objects) {
@@ -66,7 +72,16 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
     t = std::chrono::steady_clock::now();
     if (auto ok = extract_.extractResidual(found_, candidates_); !ok) return std::unexpected(ok.error());
     result.timing.extractMs += msSince(t);
+    // A candidate that repeats one already positioned in this scene would give the same answer.
+    std::erase_if(candidates_, [&](const Candidate& c) {
+      for (const Candidate& o : tried_)
+        if (o.modelIndex == c.modelIndex && std::hypot(o.x - c.x, o.y - c.y) < kSameCandidateMm &&
+            std::abs(wrapAngleDeg(o.rz - c.rz, 180.0)) < kSameCandidateDeg)
+          return true;
+      return false;
+    });
     if (candidates_.empty()) break;
+    tried_.insert(tried_.end(), candidates_.begin(), candidates_.end());
     result.candidates += static_cast<int>(candidates_.size());
     const size_t before = result.objects.size();
     t = std::chrono::steady_clock::now();

@@ -44,7 +44,7 @@ class Detector {
   PositionStage position_;
   std::vector<int> cellIndex_;  // stage model index -> CellConfig::models index
   RangeImage rangeImage_;
-  std::vector<Candidate> candidates_, found_;
+  std::vector<Candidate> candidates_, found_, tried_;
 };
 
 // Loads the cell config and its calibration and builds the detector of the default job (the

@@ -112,10 +112,12 @@ struct FitParams {
   bool ignorePolarity = false;
   double huberPx = 0.7;       // residuals beyond this are down-weighted (labels, tape)
   int iterations = 6;
+  bool fitSize = false;       // also fit a size factor per template axis (x, y): box tolerances
 };
 
 struct FitResult {
   Pose2 pose;
+  double sizeX = 1, sizeY = 1;  // fitted size factors (1 unless FitParams::fitSize)
   int inliers = 0;            // points that found an edge within 1 px after the fit
   double rmsPx = 0;           // RMS residual of those points
 };
@@ -123,7 +125,8 @@ struct FitResult {
 // Point-to-edge fit: for every template point, the strongest gradient maximum along its
 // normal (bilinear samples, parabolic sub-pixel position, direction within 45 degrees) within
 // searchPx; then Gauss-Newton on (x, y, angle) with Huber weights. gx, gy: gradients as from
-// computeEdgeCodes; the template is scaled by `scale` about its reference point.
+// computeEdgeCodes; the template is scaled by `scale` about its reference point (and by the
+// fitted per-axis factors with fitSize).
 FitResult fitToEdges(const cv::Mat& gx, const cv::Mat& gy, std::span<const ContourPoint> tmpl, Pose2 start,
                      double scale, const FitParams& params);
 

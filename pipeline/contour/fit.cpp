@@ -55,37 +55,45 @@ FitResult fitToEdges(const cv::Mat& gx, const cv::Mat& gy, std::span<const Conto
   FitResult res;
   res.pose = start;
   Pose2& pose = res.pose;
+  const int nParams = params.fitSize ? 5 : 3;
   auto visit = [&](auto&& fn) {
     const double a = pose.angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
     for (const ContourPoint& p : tmpl) {
-      const double px = scale * p.x, py = scale * p.y;
+      const double px = scale * res.sizeX * p.x, py = scale * res.sizeY * p.y;
       const double ox = px * c - py * s, oy = px * s + py * c;  // offset from the reference point
       const double nx = p.nx * c - p.ny * s, ny = p.nx * s + p.ny * c;
       const double r = findEdge(gx, gy, pose.x + ox, pose.y + oy, nx, ny, params);
-      if (std::isfinite(r)) fn(r, nx, ny, nx * -oy + ny * ox);
+      if (!std::isfinite(r)) continue;
+      // d(offset)/d(sizeX) = R (x, 0) scale, d/d(sizeY) = R (0, y) scale.
+      const double jx = scale * p.x * (nx * c + ny * s), jy = scale * p.y * (-nx * s + ny * c);
+      fn(r, cv::Vec<double, 5>(nx, ny, nx * -oy + ny * ox, jx, jy));
     }
   };
   for (int it = 0; it < params.iterations; ++it) {
-    cv::Matx33d A = cv::Matx33d::zeros();
-    cv::Vec3d b(0, 0, 0);
+    cv::Matx<double, 5, 5> A = cv::Matx<double, 5, 5>::zeros();
+    cv::Vec<double, 5> b = cv::Vec<double, 5>::all(0);
     int used = 0;
-    visit([&](double r, double j0, double j1, double j2) {
+    visit([&](double r, const cv::Vec<double, 5>& J) {
       const double w = std::abs(r) <= params.huberPx ? 1.0 : params.huberPx / std::abs(r);
-      const cv::Vec3d J(j0, j1, j2);
-      A += w * (J * J.t());
-      b += w * r * J;
+      for (int i = 0; i < nParams; ++i) {
+        b[i] += w * r * J[i];
+        for (int k = 0; k < nParams; ++k) A(i, k) += w * J[i] * J[k];
+      }
       ++used;
     });
-    if (used < 3) break;
-    cv::Vec3d d;
+    if (used < nParams) break;
+    for (int i = nParams; i < 5; ++i) A(i, i) = 1;  // unused parameters stay put
+    cv::Vec<double, 5> d;
     if (!cv::solve(A, b, d, cv::DECOMP_CHOLESKY)) break;
     pose.x += d[0];
     pose.y += d[1];
     pose.angleDeg += d[2] * 180.0 / CV_PI;
-    if (std::abs(d[0]) + std::abs(d[1]) < 1e-3 && std::abs(d[2]) < 1e-5) break;
+    res.sizeX += d[3];
+    res.sizeY += d[4];
+    if (std::abs(d[0]) + std::abs(d[1]) < 1e-3 && std::abs(d[2]) < 1e-5 && std::abs(d[3]) + std::abs(d[4]) < 1e-6) break;
   }
   double ss = 0;
-  visit([&](double r, double, double, double) {
+  visit([&](double r, const cv::Vec<double, 5>&) {
     if (std::abs(r) > 1.0) return;
     ++res.inliers;
     ss += r * r;

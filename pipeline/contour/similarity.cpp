@@ -64,11 +64,13 @@ void computeResponses(const cv::Mat& dilated, const MatchRule& rule, cv::Mat& re
 }
 
 int similarityRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const PlacedPoint> pts, int x, int y) {
+  std::uint8_t accept[kDirections];
+  for (int c = 0; c < kDirections; ++c) accept[c] = rule.accept(c);
   int s = 0;
   for (const PlacedPoint& p : pts) {
     const int xx = x + p.dx, yy = y + p.dy;
     if (xx < 0 || yy < 0 || xx >= dilated.cols || yy >= dilated.rows) continue;
-    if (dilated.at<std::uint8_t>(yy, xx) & rule.accept(p.code)) ++s;
+    if (dilated.at<std::uint8_t>(yy, xx) & accept[p.code & 7]) ++s;
   }
   return s;
 }

@@ -6,6 +6,11 @@
 #include <opencv2/imgproc.hpp>
 
 namespace pv::extract {
+namespace {
+
+constexpr int kNmsCells = 2;  // a coarse maximum must be the best within +-2 cells
+
+}  // namespace
 
 double insideFraction(const cv::Mat& mask, double c, double r, double angleDeg, double w, double h) {
   const double a = angleDeg * CV_PI / 180.0, cs = std::cos(a), sn = std::sin(a);
@@ -92,14 +97,14 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
     }
   }
   // Local maxima of the coarse map, each refined over sizes, fine angles and +-1 cell.
-  const float floorScore = static_cast<float>(0.8 * minBoundary);
+  const float floorScore = static_cast<float>(minBoundary);
   for (int r = 0; r < box.height; ++r)
     for (int c = 0; c < box.width; ++c) {
       const float v = best_.at<float>(r, c);
       if (v < floorScore) continue;
       bool isMax = true;
-      for (int dr = -1; dr <= 1 && isMax; ++dr)
-        for (int dc = -1; dc <= 1 && isMax; ++dc) {
+      for (int dr = -kNmsCells; dr <= kNmsCells && isMax; ++dr)
+        for (int dc = -kNmsCells; dc <= kNmsCells && isMax; ++dc) {
           const int rr = r + dr, cc = c + dc;
           if ((!dr && !dc) || rr < 0 || cc < 0 || rr >= box.height || cc >= box.width) continue;
           const float u = best_.at<float>(rr, cc);

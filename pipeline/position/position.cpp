@@ -211,14 +211,15 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   if (score < params_.minScore) return false;
   contour::Pose2 pose{sx / ties, sy / ties, sa / ties};
   contour::FitParams fp;
-  fp.minMagnitude = static_cast<float>(edgeThreshold_);
+  fp.minMagnitude = static_cast<float>(std::max(params_.minContrast, 0.5 * edgeThreshold_));
+  fp.fitSize = true;  // boxes vary in size by about 1 %: fit the sides, not the nominal outline
   fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
   fp.searchPx = 3;
   const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
-  if (getenv("PV_DEBUG")) fprintf(stderr, "  S pose %.2f %.2f %.2f (coarse angle %.2f) fit %.2f %.2f %.2f inl %d/%zu rms %.2f\n", pose.x, pose.y, pose.angleDeg, bestAngle, fit.pose.x, fit.pose.y, fit.pose.angleDeg, fit.inliers, fineTmpl_.size(), fit.rmsPx);
+  if (getenv("PV_DEBUG")) fprintf(stderr, "  S pose %.2f %.2f %.2f (coarse angle %.2f) fit %.2f %.2f %.2f inl %d/%zu rms %.2f thr %.1f\n", pose.x, pose.y, pose.angleDeg, bestAngle, fit.pose.x, fit.pose.y, fit.pose.angleDeg, fit.inliers, fineTmpl_.size(), fit.rmsPx, edgeThreshold_);
   // The fit refines; it may not wander off what S found.
-  if (fit.inliers >= static_cast<int>(0.5 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 4 &&
-      std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0)
+  if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
+      std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
     pose = fit.pose;
   if (isSplit(cand.modelIndex, pose)) return false;
   toDetection(cand, pose, score, out);
