@@ -19,7 +19,7 @@ struct ExtractParams {
 enum class EdgePolarity { kAny, kBrightFace, kDarkFace };
 
 struct PositionParams {
-  double searchMm = 40;        // translation window around each candidate, +- mm
+  double searchMm = 30;        // translation window around each candidate, +- mm
   double searchDeg = 6;        // rotation window around each candidate, +- degrees
   double minScore = 0.7;       // fraction of contour points that must match: true/false
   int dilation = 1;            // edge dilation radius in pixels (of the coarse search level)

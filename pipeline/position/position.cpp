@@ -14,7 +14,7 @@ namespace pv {
 namespace {
 
 constexpr double kCoarseStepDeg = 1.0;  // rotation step of the coarse search
-constexpr double kFineStepDeg = 0.25;   // ... and of the fine one, over +-1 coarse step
+constexpr double kFineStepDeg = 0.5;    // ... and of the fine one, over +-1 coarse step
 constexpr int kFineShiftPx = 2;         // fine translation window, +- full-resolution pixels
 constexpr double kMarginMm = 15;        // view border beyond the search window
 constexpr double kSameLayerMm = 30;     // candidates this close in height share one view
@@ -158,8 +158,8 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
         p.code = contour::directionCode(p.nx, p.ny);
       }
   };
-  makeTemplate(2 * px, 1.5, coarseTmpl_);
-  makeTemplate(px, 1.5, fineTmpl_);
+  makeTemplate(2 * px, 2.0, coarseTmpl_);
+  makeTemplate(px, 2.0, fineTmpl_);
   // Coarse: S over the whole window at half resolution.
   const cv::Point2d at = top_.toPixel(cand.x, cand.y);
   const int half = static_cast<int>(std::ceil(params_.searchMm / (2 * px)));
@@ -186,7 +186,7 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
-  for (double da = -1.5 * kCoarseStepDeg; da <= 1.5 * kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
+  for (double da = -kCoarseStepDeg; da <= kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
     contour::placeTemplate(fineTmpl_, bestAngle + da, 1.0, placed_);
     for (int dy = -kFineShiftPx - 1; dy <= kFineShiftPx; ++dy)
       for (int dx = -kFineShiftPx - 1; dx <= kFineShiftPx; ++dx) {
