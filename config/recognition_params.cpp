@@ -27,7 +27,7 @@ PositionParams parsePositionParams(const MapReader& m) {
   p.dilation = m.integer("dilation", p.dilation, 0, 10);
   p.minContrast = m.number("min_contrast", p.minContrast, 0.0, 65535.0);
   p.pixelMm = m.number("pixel_mm", p.pixelMm, 0.0, 50.0);
-  const std::string pol = m.choice("polarity", {"any", "bright", "dark"}, "any");
+  const std::string pol = m.choice("polarity", {"any", "bright", "dark"}, "bright");
   p.polarity = pol == "bright" ? EdgePolarity::kBrightFace : pol == "dark" ? EdgePolarity::kDarkFace : EdgePolarity::kAny;
   p.maxOverlap = m.number("max_overlap", p.maxOverlap, 0.0, 1.0);
   p.oneModelPerLayer = m.boolean("one_model_per_layer", p.oneModelPerLayer);

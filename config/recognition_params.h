@@ -25,7 +25,7 @@ struct PositionParams {
   int dilation = 1;            // edge dilation radius in pixels (of the coarse search level)
   double minContrast = 10;     // gray-level gradient magnitude below which no edge is kept
   double pixelMm = 0;          // top-view resolution; 0: the camera's own at the layer height
-  EdgePolarity polarity = EdgePolarity::kAny;  // is the top face brighter or darker than its border
+  EdgePolarity polarity = EdgePolarity::kBrightFace;  // is the top face brighter or darker than its border
   double maxOverlap = 0.1;     // share of a face that may overlap a better detection
   bool oneModelPerLayer = true;  // a layer holds one model: the one that explains it best
 };
