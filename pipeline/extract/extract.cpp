@@ -3,10 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <cstdio>
-#include <cstdlib>
-
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/angles.h"
@@ -81,16 +77,6 @@ Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, 
   cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, k3);
   cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, k3);
   mask_.copyTo(layerMaskOut_);
-  if (std::getenv("PV_DEBUG_M1")) {
-    cv::Mat h8;
-    height_.convertTo(h8, CV_8U, 0.3);
-    cv::imwrite("/tmp/m1_height.png", h8);
-    cv::imwrite("/tmp/m1_mask.png", mask_);
-    const cv::Rect bb = cv::boundingRect(mask_);
-    std::fprintf(stderr, "grid x0 %.0f y0 %.0f %dx%d; layer %.1f mask x %.0f..%.0f y %.0f..%.0f\n", grid_.x0, grid_.y0, grid_.cols,
-                 grid_.rows, layer->z, grid_.centre(bb.x, 0).x, grid_.centre(bb.x + bb.width - 1, 0).x, grid_.centre(0, bb.y).y,
-                 grid_.centre(0, bb.y + bb.height - 1).y);
-  }
   taken_.clear();
   resolveLayer(out);
   return {};
@@ -136,10 +122,6 @@ void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
       return a.boundary * a.inside > b.boundary * b.inside;
     });
     const size_t firstOfPass = taken_.size();
-    if (std::getenv("PV_DEBUG_M1"))
-      for (const auto& h : hyps_)
-        std::fprintf(stderr, "pass %d model %d at %.1f %.1f rz %.1f s %.2f boundary %.2f inside %.2f\n", pass, h.model,
-                     grid_.centre(h.c, h.r).x, grid_.centre(h.c, h.r).y, h.angleDeg, h.scale, h.boundary, h.inside);
     for (const extract::Hypothesis& h : hyps_) {
       if (static_cast<int>(out.size()) >= params_.maxCandidates) break;
       const ModelConfig& m = models_[h.model];

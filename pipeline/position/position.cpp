@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include <opencv2/imgproc.hpp>
 
@@ -207,7 +205,6 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   }
   // True/false is decided at the coarse level, where area averaging has halved the noise.
   const double score = best / static_cast<double>(coarseTmpl_.size());
-  if (getenv("PV_DEBUG")) fprintf(stderr, "cand %.1f %.1f %.1f coarse %.2f fine %.3f\n", cand.x, cand.y, cand.rz, best / coarseTmpl_.size(), score);
   if (score < params_.minScore) return false;
   contour::Pose2 pose{sx / ties, sy / ties, sa / ties};
   contour::FitParams fp;
@@ -216,7 +213,6 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
   fp.searchPx = 3;
   const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
-  if (getenv("PV_DEBUG")) fprintf(stderr, "  S pose %.2f %.2f %.2f (coarse angle %.2f) fit %.2f %.2f %.2f inl %d/%zu rms %.2f thr %.1f\n", pose.x, pose.y, pose.angleDeg, bestAngle, fit.pose.x, fit.pose.y, fit.pose.angleDeg, fit.inliers, fineTmpl_.size(), fit.rmsPx, edgeThreshold_);
   // The fit refines; it may not wander off what S found.
   if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
       std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)

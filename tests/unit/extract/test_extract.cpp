@@ -76,7 +76,6 @@ ExtractStage makeStage(double l, double w, double h) {
 
 // Every box has a candidate within 15 mm and 4 degrees (box symmetry 180).
 void expectFound(const std::vector<Candidate>& cands, const std::vector<Box>& boxes) {
-  if (getenv("PV_DEBUG")) for (const auto& c : cands) printf("cand %.1f %.1f rz %.1f score %.2f in %.2f alt %d s %.2f\n", c.x, c.y, c.rz, c.score, c.inside, c.alternative, c.sizeScale);
   for (const Box& b : boxes) {
     bool found = false;
     for (const Candidate& c : cands)

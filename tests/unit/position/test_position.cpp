@@ -5,8 +5,6 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include <opencv2/imgcodecs.hpp>
-
 #include "common/angles.h"
 #include "pipeline/position/position.h"
 
@@ -88,7 +86,6 @@ TEST(Position, RecoversPoseSubPixelFromRoughCandidates) {
   const std::vector<Face> faces = {{-230.4, -165.2, 3.7, 344, true}, {190.6, -150.9, -2.2, 344, false},
                                    {-205.3, 205.8, 88.6, 344, true}, {215.1, 175.5, 1.3, 346, false}};
   const cv::Mat gray = render(calib, faces, 400, 300);
-  if (getenv("PV_DEBUG")) cv::imwrite("/tmp/pos_gray.png", gray);
   auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
   ASSERT_TRUE(stage);
   std::vector<Candidate> cands;
@@ -104,7 +101,6 @@ TEST(Position, RecoversPoseSubPixelFromRoughCandidates) {
   }
   std::vector<Detection> out;
   ASSERT_TRUE(stage->position(gray, cands, out));
-  if (getenv("PV_DEBUG")) cv::imwrite("/tmp/pos_view.png", stage->lastView());
   ASSERT_EQ(out.size(), faces.size());
   for (const Face& f : faces) {
     const Detection* hit = nullptr;
