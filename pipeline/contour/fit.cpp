@@ -11,6 +11,7 @@ namespace {
 
 constexpr double kStepPx = 0.5;   // sampling step along the normal
 constexpr int kMaxSteps = 32;     // searchPx is clamped to kMaxSteps * kStepPx
+constexpr double kNearlyAsStrong = 0.5;
 
 inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
   if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return false;
@@ -41,6 +42,14 @@ double findEdge(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, doub
     if (best < 0 || along > prof[best]) best = i;
   }
   if (best < 0) return std::numeric_limits<double>::quiet_NaN();
+  // Of the local maxima nearly as strong as the strongest, the one nearest the prediction: a
+  // parallel edge a few pixels away (a box's side face, a tape edge) must not win over it.
+  int nearest = best;
+  for (int i = 1; i < 2 * n; ++i)
+    if (prof[i] >= kNearlyAsStrong * prof[best] && prof[i] >= prof[i - 1] && prof[i] >= prof[i + 1] &&
+        std::abs(i - n) < std::abs(nearest - n))
+      nearest = i;
+  best = nearest;
   double off = 0;
   if (best > 0 && best < 2 * n && prof[best - 1] > 0 && prof[best + 1] > 0)
     off = parabolicPeak(prof[best - 1], prof[best], prof[best + 1]);
