@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 #include <opencv2/imgproc.hpp>
 
@@ -14,7 +12,7 @@ namespace pv {
 namespace {
 
 constexpr double kCoarseStepDeg = 1.0;  // rotation step of the coarse search
-constexpr double kFineStepDeg = 0.25;   // ... and of the fine one, over +-1 coarse step
+constexpr double kFineStepDeg = 0.5;    // ... and of the fine one, over +-1 coarse step
 constexpr int kFineShiftPx = 2;         // fine translation window, +- full-resolution pixels
 constexpr double kMarginMm = 15;        // view border beyond the search window
 constexpr double kSameLayerMm = 30;     // candidates this close in height share one view
@@ -158,8 +156,8 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
         p.code = contour::directionCode(p.nx, p.ny);
       }
   };
-  makeTemplate(2 * px, 1.5, coarseTmpl_);
-  makeTemplate(px, 1.5, fineTmpl_);
+  makeTemplate(2 * px, 2.0, coarseTmpl_);
+  makeTemplate(px, 2.0, fineTmpl_);
   // Coarse: S over the whole window at half resolution.
   const cv::Point2d at = top_.toPixel(cand.x, cand.y);
   const int half = static_cast<int>(std::ceil(params_.searchMm / (2 * px)));
@@ -186,7 +184,7 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
-  for (double da = -1.5 * kCoarseStepDeg; da <= 1.5 * kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
+  for (double da = -kCoarseStepDeg; da <= kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
     contour::placeTemplate(fineTmpl_, bestAngle + da, 1.0, placed_);
     for (int dy = -kFineShiftPx - 1; dy <= kFineShiftPx; ++dy)
       for (int dx = -kFineShiftPx - 1; dx <= kFineShiftPx; ++dx) {
@@ -207,18 +205,17 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   }
   // True/false is decided at the coarse level, where area averaging has halved the noise.
   const double score = best / static_cast<double>(coarseTmpl_.size());
-  if (getenv("PV_DEBUG")) fprintf(stderr, "cand %.1f %.1f %.1f coarse %.2f fine %.3f\n", cand.x, cand.y, cand.rz, best / coarseTmpl_.size(), score);
   if (score < params_.minScore) return false;
   contour::Pose2 pose{sx / ties, sy / ties, sa / ties};
   contour::FitParams fp;
-  fp.minMagnitude = static_cast<float>(edgeThreshold_);
+  fp.minMagnitude = static_cast<float>(std::max(params_.minContrast, 0.5 * edgeThreshold_));
+  fp.fitSize = true;  // boxes vary in size by about 1 %: fit the sides, not the nominal outline
   fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
   fp.searchPx = 3;
   const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
-  if (getenv("PV_DEBUG")) fprintf(stderr, "  S pose %.2f %.2f %.2f (coarse angle %.2f) fit %.2f %.2f %.2f inl %d/%zu rms %.2f\n", pose.x, pose.y, pose.angleDeg, bestAngle, fit.pose.x, fit.pose.y, fit.pose.angleDeg, fit.inliers, fineTmpl_.size(), fit.rmsPx);
   // The fit refines; it may not wander off what S found.
-  if (fit.inliers >= static_cast<int>(0.5 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 4 &&
-      std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0)
+  if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
+      std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
     pose = fit.pose;
   if (isSplit(cand.modelIndex, pose)) return false;
   toDetection(cand, pose, score, out);
