@@ -18,6 +18,7 @@ std::string_view errcName(Errc code) {
     case Errc::kState: return "STATE";
     case Errc::kJob: return "JOB";
     case Errc::kInternal: return "INTERNAL";
+    case Errc::kShutdown: return "SHUTDOWN";
   }
   return "INTERNAL";
 }

@@ -26,6 +26,7 @@ enum class Errc {
   kState,            // the call does not fit the current state (not triggered, not running)
   kJob,              // unknown job or a job that cannot run with this cell
   kInternal,         // a bug: an invariant did not hold
+  kShutdown,         // the daemon is stopping; the request will not be served
 };
 
 std::string_view errcName(Errc code);

@@ -41,6 +41,7 @@ ProtoCode protoCode(Errc code) {
     case Errc::kState: return ProtoCode::kNotTriggered;
     case Errc::kJob: return ProtoCode::kJob;
     case Errc::kInternal: return ProtoCode::kInternal;
+    case Errc::kShutdown: return ProtoCode::kShuttingDown;
   }
   return ProtoCode::kInternal;
 }

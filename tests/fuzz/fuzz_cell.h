@@ -20,7 +20,7 @@ class FuzzCell : public CellService {
     return ++scene_;
   }
   Expected<NextObject> next(std::chrono::milliseconds) override {
-    if (mode_ & 2) return fail(static_cast<Errc>(mode_ % 14), "scripted \xff\x01, error");
+    if (mode_ & 2) return fail(static_cast<Errc>(mode_ % 15), "scripted \xff\x01, error");
     NextObject n{scene_, std::nullopt, 0, 1.5};
     if (left_ > 0) {
       --left_;
@@ -35,7 +35,7 @@ class FuzzCell : public CellService {
   }
   CellStatus status() const override {
     return CellStatus{static_cast<CellState>(mode_ % 5), scene_, 12.5,
-                      static_cast<Errc>(mode_ % 14), "text, with comma", "boxes"};
+                      static_cast<Errc>(mode_ % 15), "text, with comma", "boxes"};
   }
   Expected<std::string> setJob(const std::string& name) override {
     if (name != "boxes") return fail(Errc::kJob, "unknown job " + name);

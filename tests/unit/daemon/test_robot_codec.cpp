@@ -196,6 +196,7 @@ TEST(FormatReply, ErrorCodesAreTheDocumentedNumbers) {
   EXPECT_EQ(protoCode(Errc::kState), ProtoCode::kNotTriggered);
   EXPECT_EQ(protoCode(Errc::kBusy), ProtoCode::kBusy);
   EXPECT_EQ(protoCode(Errc::kProjector), ProtoCode::kProjector);
+  EXPECT_EQ(protoCode(Errc::kShutdown), ProtoCode::kShuttingDown);
 }
 
 TEST(FormatReply, JsonCarriesTheSameSemantics) {
