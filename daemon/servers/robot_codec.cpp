@@ -20,6 +20,13 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
+std::string upper(std::string_view s) {  // ASCII only: the locale must not matter
+  std::string out(s);
+  for (char& c : out)
+    if (c >= 'a' && c <= 'z') c = static_cast<char>(c - 'a' + 'A');
+  return out;
+}
+
 bool printable(std::string_view s) {
   return std::all_of(s.begin(), s.end(), [](char c) {
     const auto u = static_cast<unsigned char>(c);
@@ -94,9 +101,7 @@ std::optional<int> parseTimeout(std::string_view s) {
 RobotRequest parseText(std::string_view line) {
   RobotRequest req;
   const std::size_t comma = line.find(',');
-  std::string name(trim(line.substr(0, comma)));
-  std::transform(name.begin(), name.end(), name.begin(),
-                 [](char c) { return c >= 'a' && c <= 'z' ? char(c - 'a' + 'A') : c; });
+  const std::string name = upper(trim(line.substr(0, comma)));
   const auto cmd = commandFromName(name);
   if (!cmd) {
     req.error = ProtocolError{ProtoCode::kUnknownCommand,
@@ -123,10 +128,7 @@ RobotRequest parseText(std::string_view line) {
     req.error = badArgument(req.command, "too many fields");
     return req;
   }
-  req.argument = std::string(arg);
-  if (req.command == RobotCommand::kFormat)
-    std::transform(req.argument.begin(), req.argument.end(), req.argument.begin(),
-                   [](char c) { return c >= 'a' && c <= 'z' ? char(c - 'a' + 'A') : c; });
+  req.argument = req.command == RobotCommand::kFormat ? upper(arg) : std::string(arg);
   validate(req, hasArgument);
   return req;
 }
@@ -146,7 +148,7 @@ RobotRequest parseJson(std::string_view line) {
     req.error = ProtocolError{ProtoCode::kBadArgument, "JSON request needs a string \"cmd\""};
     return req;
   }
-  const auto cmd = commandFromName(cmdIt->get<std::string>());
+  const auto cmd = commandFromName(upper(cmdIt->get<std::string>()));
   if (!cmd) {
     req.error = ProtocolError{ProtoCode::kUnknownCommand,
                               "unknown command " + sanitizeForReply(cmdIt->get<std::string>(), 32)};
@@ -166,7 +168,7 @@ RobotRequest parseJson(std::string_view line) {
       }
       req.timeoutMs = value.get<int>();
     } else if (stringKey && value.is_string()) {
-      req.argument = value.get<std::string>();
+      req.argument = key == "format" ? upper(value.get<std::string>()) : value.get<std::string>();
       if (!printable(req.argument)) {
         req.error = badArgument(req.command, "argument holds control or non-ASCII bytes");
         return req;

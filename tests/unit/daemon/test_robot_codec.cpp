@@ -132,6 +132,9 @@ TEST(ParseRobotLine, Json) {
     EXPECT_TRUE(r->json);
     EXPECT_EQ(r->error->code, ProtoCode::kBadArgument) << bad;
   }
+  r = parseRobotLine(R"({"cmd":"get_all"})");
+  ASSERT_TRUE(r && !r->error);
+  EXPECT_EQ(r->command, RobotCommand::kGetAll);
   r = parseRobotLine(R"({"cmd":"DANCE"})");
   ASSERT_TRUE(r && r->error);
   EXPECT_EQ(r->error->code, ProtoCode::kUnknownCommand);
