@@ -135,6 +135,8 @@ Expected<int> PlcServer::start() {
   const auto usec = static_cast<std::uint32_t>(us.count() % 1000000);
   modbus_set_indication_timeout(s.ctx.get(), sec, usec);
   modbus_set_byte_timeout(s.ctx.get(), sec, usec);
+  // The listening socket is ours rather than modbus_tcp_listen()'s: it takes IPv6 and port 0
+  // the same way as the robot server, and accept() gives the peer address the allow-list needs.
   auto fd = listenTcp(s.options.address, s.options.port, 16);
   if (!fd) return std::unexpected(Error{fd.error().code, "PLC server (daemon.modbus_address, modbus_port): " + fd.error().message});
   s.listenFd = std::move(*fd);
