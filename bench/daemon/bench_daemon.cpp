@@ -57,6 +57,7 @@ struct Rig {
     o.settleOnMs = 0;
     o.settleOffMs = 0;
     o.checkPairSkew = false;
+    o.slotWait = 120s;  // back-to-back TRIGGERs wait for a slot rather than fail
     pipeline = std::make_unique<Pipeline>(std::move(*createCamera("left", c)), std::move(*createCamera("right", c)),
                                           *projector, results, o);
   }
@@ -132,19 +133,22 @@ int main(int argc, char** argv) {
     printStage("position", s.position);
 
     // 2. the robot's wait at GET, moving T ms between TRIGGER and GET
-    std::printf("\n2. robot wait at GET (mean of %d scenes)\n  %9s %14s %16s %8s\n", n, "motion ms", "overlap ms",
+    std::printf("\n2. robot wait at GET (mean of %d scenes); ratio = robot's wait per cycle (TRIGGER + GET)\n"
+                "   without the overlap / with it\n  %9s %14s %16s %8s\n", n, "motion ms", "overlap ms",
                 "no overlap ms", "ratio");
     for (int motion : motions) {
-      double wait = 0;
+      double wait = 0, capture = 0;
       for (int k = 0; k < n; ++k) {
         auto [id, t] = rig.trigger(*stages);
+        capture += t;
         std::this_thread::sleep_for(std::chrono::milliseconds(motion));  // the robot moves
         wait += rig.waitFor(id);
       }
       wait /= n;
+      capture /= n;
       // Without the overlap TRIGGER returns after the poses, so the robot waits the whole
       // computation before it starts moving, whatever its motion time.
-      std::printf("  %9d %14.3f %16.2f %8.1f%s\n", motion, wait, compute, wait > 0 ? compute / wait : 0.0,
+      std::printf("  %9d %14.3f %16.2f %8.1f%s\n", motion, wait, compute, (capture + compute) / (capture + wait),
                   motion > compute ? (wait <= 1.0 ? "  (motion > computation: wait <= 1 ms)" : "  (TARGET MISSED)") : "");
     }
 
