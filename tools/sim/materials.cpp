@@ -21,14 +21,31 @@ cv::Mat hashNoise(cv::Size size, std::uint64_t seed) {
 }
 
 // Gaussian-smoothed noise that tiles seamlessly, normalized to zero mean and unit variance.
+// Wide blurs are computed on a coarser grid and interpolated up: the same look, a fraction
+// of the work.
 cv::Mat smoothNoise(cv::Size size, std::uint64_t seed, double sigmaX, double sigmaY) {
-  const cv::Mat raw = hashNoise(size, seed);
-  const int bx = std::min(size.width - 1, static_cast<int>(std::ceil(3 * sigmaX)) + 1);
-  const int by = std::min(size.height - 1, static_cast<int>(std::ceil(3 * sigmaY)) + 1);
-  cv::Mat padded, blurred;
+  auto factor = [](double sigma, int n) {  // a power of two dividing n, at most sigma / 2
+    int f = 8;
+    while (f > 1 && (f > sigma / 2 || n % f != 0)) f /= 2;
+    return f;
+  };
+  const int fx = factor(sigmaX, size.width), fy = factor(sigmaY, size.height);
+  const cv::Size coarse(size.width / fx, size.height / fy);
+  const double sx = sigmaX / fx, sy = sigmaY / fy;
+  const cv::Mat raw = hashNoise(coarse, seed);
+  const int bx = std::min(coarse.width - 1, static_cast<int>(std::ceil(3 * sx)) + 2);
+  const int by = std::min(coarse.height - 1, static_cast<int>(std::ceil(3 * sy)) + 2);
+  cv::Mat padded, blurred, out;
   cv::copyMakeBorder(raw, padded, by, by, bx, bx, cv::BORDER_WRAP);
-  cv::GaussianBlur(padded, blurred, cv::Size(0, 0), sigmaX, sigmaY, cv::BORDER_REFLECT);
-  cv::Mat out = blurred(cv::Rect(bx, by, size.width, size.height)).clone();
+  cv::GaussianBlur(padded, blurred, cv::Size(0, 0), sx, sy, cv::BORDER_REFLECT);
+  if (fx == 1 && fy == 1) {
+    out = blurred(cv::Rect(bx, by, size.width, size.height)).clone();
+  } else {
+    // Interpolate with the wrapped border in place so that the result tiles too.
+    cv::Mat up;
+    cv::resize(blurred, up, cv::Size(padded.cols * fx, padded.rows * fy), 0, 0, cv::INTER_CUBIC);
+    out = up(cv::Rect(bx * fx, by * fy, size.width, size.height)).clone();
+  }
   cv::Scalar mean, sd;
   cv::meanStdDev(out, mean, sd);
   out = (out - mean[0]) / std::max(1e-9, sd[0]);
@@ -90,8 +107,8 @@ void paintBrand(cv::Mat& tex, const PrintStyle& s, double yLo, double yHi, Rng& 
 
 TextureBank TextureBank::create(std::uint64_t seed) {
   TextureBank b;
-  const cv::Mat blotch = smoothNoise({1024, 1024}, hash64(seed, 1), 14, 14);
-  const cv::Mat fibre = smoothNoise({1024, 1024}, hash64(seed, 2), 0.8, 0.8);
+  const cv::Mat blotch = smoothNoise({1280, 1024}, hash64(seed, 1), 14, 14);
+  const cv::Mat fibre = smoothNoise({1280, 1024}, hash64(seed, 2), 0.8, 0.8);
   b.mottle = (blotch + 0.5 * fibre) / std::sqrt(1.25);
   b.grain = smoothNoise({2048, 256}, hash64(seed, 3), 60, 1.2);
   const cv::Mat coarse = smoothNoise({1024, 1024}, hash64(seed, 4), 20, 20);
@@ -140,14 +157,13 @@ PrintStyle PrintStyle::random(Rng& rng) {
 
 cv::Mat paintTopFace(const SimBox& box, const PrintStyle& style, const TextureBank& bank, Rng& rng) {
   const int cols = static_cast<int>(std::ceil(box.solid.size[0])), rows = static_cast<int>(std::ceil(box.solid.size[1]));
-  cv::Mat tex(rows, cols, CV_8U);
-  for (int j = 0; j < rows; ++j) {
-    auto* row = tex.ptr<std::uint8_t>(j);
-    for (int i = 0; i < cols; ++i) {
-      const float m = sampleWrap(bank.mottle, box.noiseOffset.x + i, box.noiseOffset.y + j);
-      row[i] = cv::saturate_cast<std::uint8_t>(255.0f * box.albedo * (1.0f + 0.035f * m));
-    }
-  }
+  cv::Mat tex;
+  // A window of the shared mottle (the bank is larger than any box that fits the pallet).
+  const int ox = static_cast<int>(box.noiseOffset.x) % std::max(1, bank.mottle.cols - cols + 1);
+  const int oy = static_cast<int>(box.noiseOffset.y) % std::max(1, bank.mottle.rows - rows + 1);
+  const cv::Rect window(ox, oy, std::min(cols, bank.mottle.cols), std::min(rows, bank.mottle.rows));
+  bank.mottle(window).convertTo(tex, CV_8U, 255.0 * box.albedo * 0.035, 255.0 * box.albedo);
+  if (tex.size() != cv::Size(cols, rows)) cv::resize(tex, tex, cv::Size(cols, rows));
   const double mid = box.solid.size[1] / 2;
   // The flaps meet along the length axis; the seam shows as a thin dark line.
   cv::line(tex, {0, static_cast<int>(mid)}, {cols - 1, static_cast<int>(mid)},

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "common/angles.h"
@@ -233,6 +234,15 @@ TEST(SimScene, PlaneSceneIsSeenAtItsHeightEverywhere) {
       ASSERT_EQ(h.face, kTop);
       EXPECT_NEAR(cam.centre[2] + h.t * d[2], 700, 1e-9);
     }
+  const cv::Mat points = sim.surfacePoints(s);
+  ASSERT_EQ(points.size(), sim.calibration().imageSize);
+  const cv::Matx44d& H = sim.calibration().cameraToRobot;
+  for (int v = 0; v < points.rows; v += 13)
+    for (int u = 0; u < points.cols; u += 13) {
+      const cv::Vec3f p = points.at<cv::Vec3f>(v, u);
+      const cv::Vec4d r = H * cv::Vec4d(p[0], p[1], p[2], 1);
+      ASSERT_NEAR(r[2], 700, 0.01) << u << "," << v;
+    }
   const SceneBundle b = sim.render(s);
   ASSERT_TRUE(b.truth);
   EXPECT_TRUE(b.truth->empty());
@@ -249,6 +259,110 @@ TEST(SimModels, NamesAndCustomSizes) {
   EXPECT_FALSE(modelsFromNames({"box999"}));
   EXPECT_FALSE(modelsFromNames({"x:10x10"}));
   EXPECT_FALSE(modelsFromNames({"box400", "box400"}));
+}
+
+}  // namespace
+}  // namespace pv::sim
+
+namespace pv::sim {
+namespace {
+
+// Where the projector cannot see the floor (behind a tall box) no dots land; elsewhere they do.
+TEST(SimProjector, TallBoxCastsADotFreeShadow) {
+  SimulatorOptions o;
+  o.rig.imageSize = cv::Size(640, 512);
+  o.render.noise = false;
+  o.render.blur = false;
+  auto sim = CellSimulator::create(o);
+  ASSERT_TRUE(sim) << sim.error().message;
+  SimScene s;
+  SimBox tower;
+  tower.solid.centre = {-450, 0};
+  tower.solid.size = cv::Vec3d(300, 300, 900);
+  tower.material = Material::kMatte;
+  s.boxes.push_back(tower);
+  s.floorAlbedo = 0.5f;
+  SimScene dark = s;
+  dark.lighting.projectorGain = 0;
+  const cv::Mat on = sim->render(s).left, off = sim->render(dark).left;
+  cv::Mat dots;
+  cv::absdiff(on, off, dots);
+  const cv::Mat points = sim->surfacePoints(s);
+  const cv::Matx44d& H = sim->calibration().cameraToRobot;
+  const CameraModel& proj = sim->rig().projector;
+  std::vector<PreparedBox> boxes{PreparedBox(tower.solid)};
+  auto shadowed = [&](const cv::Vec3d& p) {  // the projector's ray to p hits the tower first
+    const cv::Vec3d d = p - proj.centre;
+    return castAll(boxes, proj.centre, d).t < 1 - 1e-6;
+  };
+  int inShadow = 0, lit = 0;
+  double litSum = 0;
+  auto floorAt = [&](int u, int v) {
+    const cv::Vec3f c = points.at<cv::Vec3f>(std::clamp(v, 0, points.rows - 1), std::clamp(u, 0, points.cols - 1));
+    return H * cv::Vec4d(c[0], c[1], c[2], 1);
+  };
+  for (int v = 0; v < points.rows; v += 3)
+    for (int u = 0; u < points.cols; u += 3) {
+      const cv::Vec4d r = floorAt(u, v);
+      bool floorAround = true;  // the whole pixel sees the floor, not the tower's outline
+      for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) floorAround = floorAround && std::abs(floorAt(u + du, v + dv)[2]) < 1e-3;
+      if (!floorAround) continue;
+      const cv::Vec3d p(r[0], r[1], 0);
+      // Keep away from the shadow's border.
+      bool all = true, none = true;
+      for (double dx : {-15.0, 15.0})
+        for (double dy : {-15.0, 15.0}) {
+          const bool sh = shadowed(p + cv::Vec3d(dx, dy, 0));
+          all = all && sh;
+          none = none && !sh;
+        }
+      if (all) {
+        ++inShadow;
+        EXPECT_LE(dots.at<uchar>(v, u), 1) << "dot in the shadow at " << u << "," << v;
+      } else if (none) {
+        ++lit;
+        litSum += dots.at<uchar>(v, u);
+      }
+    }
+  EXPECT_GT(inShadow, 200);
+  ASSERT_GT(lit, 1000);
+  EXPECT_GT(litSum / lit, 10);
+}
+
+}  // namespace
+}  // namespace pv::sim
+
+namespace pv::sim {
+namespace {
+
+// Every top face of the dataset and the floor fall inside cell.yaml's disparity search range,
+// whichever free scaling the rectification uses.
+TEST(SimRange, DisparityRangeCoversFloorAndEveryTopFace) {
+  const CellSimulator sim = makeSim(1280);
+  const RangeParams r = sim.rangeParams();
+  EXPECT_EQ(r.numDisparities % 16, 0);
+  const StereoCalibration& c = sim.calibration();
+  const cv::Matx44d robotToLeft = c.cameraToRobot.inv();
+  std::vector<std::vector<TruthObject>> truths;
+  for (int i = 0; i < 100; ++i) truths.push_back(sim.truth(sim.scene(i)));
+  for (double alpha : {-1.0, 1.0}) {
+    cv::Mat R1, R2, P1, P2, Q;
+    cv::stereoRectify(cv::Mat(c.K1), c.D1, cv::Mat(c.K2), c.D2, c.imageSize, cv::Mat(c.R), cv::Mat(c.T), R1, R2, P1,
+                      P2, Q, cv::CALIB_ZERO_DISPARITY, alpha, c.imageSize);
+    const double scale = static_cast<double>(r.width) / c.imageSize.width;
+    auto disparity = [&](const cv::Vec3d& robot) {
+      const cv::Vec4d l = robotToLeft * cv::Vec4d(robot[0], robot[1], robot[2], 1);
+      const cv::Vec3d rect = cv::Matx33d(R1) * cv::Vec3d(l[0], l[1], l[2]);
+      return scale * (-P2.at<double>(0, 3) / rect[2] + P1.at<double>(0, 2) - P2.at<double>(0, 2));
+    };
+    auto inside = [&](double d) { return d >= r.minDisparity && d < r.minDisparity + r.numDisparities - 1; };
+    for (const cv::Vec3d& floor : {cv::Vec3d(-900, -700, 0), cv::Vec3d(900, 700, 0), cv::Vec3d(0, 0, 0)})
+      EXPECT_TRUE(inside(disparity(floor))) << "floor, alpha " << alpha << ": " << disparity(floor);
+    for (size_t i = 0; i < truths.size(); ++i)
+      for (const auto& t : truths[i])
+        EXPECT_TRUE(inside(disparity({t.x, t.y, t.z}))) << "scene " << i << ", alpha " << alpha;
+  }
 }
 
 }  // namespace
