@@ -36,6 +36,9 @@ std::int64_t clockNs(clockid_t id) {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+// A jump in frame ids beyond this is a counter restart, not lost frames.
+constexpr std::uint64_t kMaxFrameIdGap = 1000;
+
 // Frames missing between two frame ids of a GigE Vision device: 16-bit block ids wrap from
 // 65535 to 1 (0 is never used).
 std::uint64_t frameIdGap(std::uint64_t last, std::uint64_t id) {
@@ -48,7 +51,10 @@ class AravisCamera final : public Camera {
  public:
   AravisCamera(std::string name, CameraConfig config, PixelLayout layout)
       : Camera(std::move(name), std::move(config)), layout_(std::move(layout)) {}
-  ~AravisCamera() override { release(); }
+  ~AravisCamera() override {
+    doStop();
+    release();
+  }
 
  protected:
   Expected<void> doOpen() override;
@@ -261,9 +267,9 @@ std::optional<AravisCamera::Pending> AravisCamera::answerTrigger(std::int64_t ho
 void AravisCamera::accountFrameId(std::uint64_t frameId, std::int64_t hostNs) {
   if (haveFrameId_) {
     const std::uint64_t gap = frameIdGap(lastFrameId_, frameId);
-    if (gap > 0) {
+    if (gap > 0 && gap <= kMaxFrameIdGap) {  // larger: the device restarted its counter
       countDropped(gap);
-      for (std::uint64_t i = 0; i < gap && triggered_; ++i) answerTrigger(hostNs);
+      for (std::uint64_t i = 0; i < gap && triggered_ && pendingSize_ > 0; ++i) answerTrigger(hostNs);
     }
   }
   haveFrameId_ = true;
@@ -303,6 +309,11 @@ Expected<Frame> AravisCamera::doGrab(std::chrono::milliseconds timeout) {
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_.get(), sliceUs);
     pullStreamStatistics();
     if (!buffer) continue;
+    if (arv_buffer_get_status(buffer) == ARV_BUFFER_STATUS_CLEARED || arv_buffer_get_frame_id(buffer) == 0) {
+      // Handed back unfilled (frame id 0 is invalid in GigE Vision): no exposure, no trigger.
+      arv_stream_push_buffer(stream_.get(), buffer);
+      continue;
+    }
     const std::int64_t realNow = clockNs(CLOCK_REALTIME), monoNow = clockNs(CLOCK_MONOTONIC);
     const std::int64_t hostNs = static_cast<std::int64_t>(arv_buffer_get_system_timestamp(buffer)) - realNow + monoNow;
     accountFrameId(arv_buffer_get_frame_id(buffer), hostNs);

@@ -53,10 +53,17 @@ void writePixels(const cv::Mat& src, ArvBuffer* buffer, ArvPixelFormat format) {
   const int channels = format == ARV_PIXEL_FORMAT_RGB_8_PACKED ? 3 : 1;
   const std::size_t bpp = sixteen ? 2 : static_cast<std::size_t>(channels);
   if (!data || w <= 0 || h <= 0) return;
-  std::memset(data, 0, static_cast<std::size_t>(w) * h * bpp);
-  for (int y = 0; y < h && y0 + y < src.rows; ++y) {
+  const int cw = std::clamp(src.cols - x0, 0, w), ch = std::clamp(src.rows - y0, 0, h);
+  if (cw < w || ch < h) std::memset(data, 0, static_cast<std::size_t>(w) * h * bpp);
+  const bool direct = (format == ARV_PIXEL_FORMAT_MONO_8 && src.depth() == CV_8U) ||
+                      (sixteen && src.depth() == CV_16U);  // the host is little-endian like Mono16
+  for (int y = 0; y < ch; ++y) {
     std::uint8_t* row = data + static_cast<std::size_t>(y) * w * bpp;
-    for (int x = 0; x < w && x0 + x < src.cols; ++x) {
+    if (direct) {
+      std::memcpy(row, src.ptr(y0 + y) + static_cast<std::size_t>(x0) * bpp, static_cast<std::size_t>(cw) * bpp);
+      continue;
+    }
+    for (int x = 0; x < cw; ++x) {
       const int v16 = src.depth() == CV_16U ? src.at<std::uint16_t>(y0 + y, x0 + x) : src.at<std::uint8_t>(y0 + y, x0 + x) << 8;
       if (sixteen) {
         row[2 * x] = static_cast<std::uint8_t>(v16 & 0xff);  // GenICam Mono16 is little-endian

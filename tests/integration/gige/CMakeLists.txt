@@ -15,3 +15,15 @@ foreach(t TwoCamerasDeliverTheScenesPairedByTrigger RoiAndMono16AreServedAsConfi
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_in_netns.sh $<TARGET_FILE:test_gige> --gtest_filter=Gige.${t})
   set_tests_properties(gige.${t} PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77 TIMEOUT 60)
 endforeach()
+
+# End to end: pickvisiond on two simulated GigE cameras and the simulated I/O module gives the
+# poses of pickvisiond on the replay back-end; a killed camera gives CAMERA, a restarted one
+# restores service.
+if(TARGET pickvisiond AND TARGET pickvision)
+  add_test(NAME gige.DaemonOnGigeCamerasMatchesReplay
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_in_netns.sh python3 ${CMAKE_CURRENT_SOURCE_DIR}/e2e_daemon.py
+            $<TARGET_FILE:pickvision> $<TARGET_FILE:pickvisiond> $<TARGET_FILE:pickvision-gvsim>
+            ${CMAKE_CURRENT_BINARY_DIR}/e2e)
+  set_tests_properties(gige.DaemonOnGigeCamerasMatchesReplay PROPERTIES
+    LABELS "integration" SKIP_RETURN_CODE 77 TIMEOUT 240)
+endif()

@@ -56,11 +56,13 @@ std::optional<std::string> Process::readLine(std::chrono::milliseconds timeout) 
   }
 }
 
-int Process::stop(int signal) {
+int Process::stop(int signal, rusage* usage) {
   if (pid_ <= 0) return 0;
   ::kill(pid_, signal);
   int status = 0;
-  waitpid(pid_, &status, 0);
+  rusage ru{};
+  wait4(pid_, &status, 0, &ru);
+  if (usage) *usage = ru;
   pid_ = -1;
   return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
 }

@@ -2,6 +2,7 @@
 // A child process for the black-box tests: started with arguments, its stdout read line by
 // line with a deadline, stopped by signal. No shell in between.
 
+#include <sys/resource.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -22,7 +23,9 @@ class Process {
   // The next line of the child's stdout, or nullopt when none arrives in time / EOF.
   std::optional<std::string> readLine(std::chrono::milliseconds timeout);
   // Sends `signal` and reaps the child; returns its exit status (-signal when killed).
-  int stop(int signal);
+  // `usage`, when given, receives the child's resource usage (CPU time).
+  int stop(int signal, rusage* usage = nullptr);
+  pid_t pid() const { return pid_; }
 
  private:
   pid_t pid_ = -1;

@@ -170,16 +170,24 @@ TEST_F(Gige, FramesStillArriveWithPacketLoss) {
   config.lostAfterTimeouts = 100;
   auto cam = openCamera("left", config);
   ASSERT_TRUE(cam);
+  // Trigger until three frames came through whole and at least one was spoilt by the loss.
   std::uint64_t trigger = 0;
-  for (int good = 0; good < 3; ++good) {
-    auto f = triggerAndGrab(*cam, trigger, 60);
-    ASSERT_TRUE(f) << f.error().describe();
+  int good = 0;
+  for (int i = 0; i < 100 && (good < 3 || cam->stats().failed == 0); ++i) {
+    ASSERT_TRUE(cam->trigger(++trigger, true));
+    auto f = cam->grab(1000ms);
+    if (!f) {
+      ASSERT_EQ(f.error().code, Errc::kTimeout) << f.error().describe();
+      continue;
+    }
+    ++good;
     EXPECT_TRUE(same(f->image, scenes[0].left));
-    EXPECT_EQ(f->triggerId, trigger);  // a lost frame never shifts the trigger tags
+    EXPECT_EQ(f->triggerId, trigger);  // a spoilt frame never shifts the trigger tags
   }
   const CameraStats s = cam->stats();
-  EXPECT_EQ(s.completed, 3u);
-  EXPECT_GT(s.failed + s.resent + s.missingPackets, 0u) << "no loss seen: the test proves nothing";
+  EXPECT_GE(good, 3);
+  EXPECT_GT(s.failed, 0u) << "no frame was spoilt: the loss was not exercised";
+  EXPECT_EQ(cam->state(), CameraState::kStreaming);
 }
 
 TEST_F(Gige, AKilledCameraIsLostAndReopenRestoresStreaming) {
