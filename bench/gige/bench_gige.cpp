@@ -1,5 +1,5 @@
 // GigE acquisition benchmark (not part of ctest). Run it inside the tests' network namespace:
-//   tests/integration/gige/run_in_netns.sh build/bench/gige/bench_gige [seconds] [packet_size]
+//   tests/integration/gige/run_in_netns.sh build/bench/gige/bench_gige [seconds] [packet_size] [pairs] [rounds]
 // 1. Frames per second and CPU per camera at 1280x1024 Mono8 through pickvision-gvsim over
 //    loopback: our Aravis back-end, then arv-camera-test-0.8 on the same simulated camera
 //    (the peer), with the ratio.
@@ -77,7 +77,7 @@ Rate ours(const fs::path& scenes, double seconds, int packetSize) {
   (*cam)->close();
   rusage simUsage{};
   sim->stop(SIGTERM, &simUsage);
-  std::printf("  ours: %llu frames in %.1f s, failed %llu, dropped %llu, underruns %llu\n",
+  std::printf("  ours: %llu frames in %.1f s, failed %llu, dropped %llu, underrun packets %llu\n",
               static_cast<unsigned long long>(frames), wall, static_cast<unsigned long long>(s.failed),
               static_cast<unsigned long long>(s.dropped), static_cast<unsigned long long>(s.underruns));
   return {frames / wall, 100.0 * cpu / wall, 0};
@@ -171,13 +171,27 @@ int main(int argc, char** argv) {
   if (!pv::saveSceneBundle(dir / "scene", b)) return 1;
   std::printf("GigE acquisition, 1280x1024 Mono8 via pickvision-gvsim over loopback, packet size %d, %.0f s each\n",
               packetSize, seconds);
-  const Rate o = ours(dir, seconds, packetSize);
-  const Rate p = peer(dir, seconds, packetSize);
+  // Alternating rounds, medians: the machine's load changes over a run, and both sides
+  // should see the same.
+  const int rounds = argc > 4 ? std::atoi(argv[4]) : 3;
+  std::vector<Rate> os, ps;
+  for (int r = 0; r < rounds; ++r) {
+    os.push_back(ours(dir, seconds, packetSize));
+    ps.push_back(peer(dir, seconds, packetSize));
+  }
+  auto median = [](std::vector<Rate> v, double Rate::*field) {
+    std::sort(v.begin(), v.end(), [field](const Rate& a, const Rate& b) { return a.*field < b.*field; });
+    return v[v.size() / 2].*field;
+  };
+  const Rate o{median(os, &Rate::fps), median(os, &Rate::cpuPercent), 0};
+  const Rate p{median(ps, &Rate::fps), median(ps, &Rate::cpuPercent), 0};
+  std::printf("medians of %d rounds\n", rounds);
   std::printf("ours                : %6.1f frames/s, %5.1f %% CPU (%.2f ms CPU per frame)\n", o.fps, o.cpuPercent,
               o.fps > 0 ? 10.0 * o.cpuPercent / o.fps : 0);
   std::printf("arv-camera-test-0.8 : %6.1f frames/s, %5.1f %% CPU (%.2f ms CPU per frame)\n", p.fps, p.cpuPercent,
               p.fps > 0 ? 10.0 * p.cpuPercent / p.fps : 0);
-  if (p.fps > 0) std::printf("ratio ours / peer   : %.2f x frames/s\n", o.fps / p.fps);
+  if (p.fps > 0) std::printf("ratio ours / peer   : %.2f x frames/s, %.2f x CPU per frame\n", o.fps / p.fps,
+                             o.fps > 0 && p.cpuPercent > 0 ? (o.cpuPercent / o.fps) / (p.cpuPercent / p.fps) : 0);
   skew(dir, argc > 3 ? std::atoi(argv[3]) : 200);
   fs::remove_all(dir);
   return 0;

@@ -108,6 +108,40 @@ TEST_F(AravisFake, GrabWithoutTriggerTimesOutWithoutLosingTheCamera) {
   EXPECT_EQ((*cam)->stats().timeouts, 1u);
 }
 
+TEST_F(AravisFake, HardwareLineTriggerTagsTheNextFrame) {
+  // The fake camera fires its Line0 trigger itself (25 Hz); a trigger() tags the next exposure.
+  auto c = config("aravis", "Fake_1", "Mono8");
+  c.trigger = "line0";
+  auto cam = createCamera("left", c);
+  ASSERT_TRUE(cam);
+  ASSERT_TRUE((*cam)->open());
+  ASSERT_TRUE((*cam)->start());
+  for (std::uint64_t t = 1; t <= 2; ++t) {
+    ASSERT_TRUE((*cam)->trigger(t, false));
+    auto f = (*cam)->grab(2000ms);
+    ASSERT_TRUE(f) << f.error().describe();
+    EXPECT_EQ(f->triggerId, t);
+  }
+}
+
+TEST_F(AravisFake, FreeRunFramesCarryNoTrigger) {
+  auto c = config("aravis", "Fake_1", "Mono8");
+  c.trigger = "free";
+  auto cam = createCamera("left", c);
+  ASSERT_TRUE(cam);
+  ASSERT_TRUE((*cam)->open());
+  ASSERT_TRUE((*cam)->start());
+  EXPECT_EQ((*cam)->trigger(1, true).error().code, Errc::kState);
+  std::int64_t last = 0;
+  for (int i = 0; i < 3; ++i) {
+    auto f = (*cam)->grab(2000ms);
+    ASSERT_TRUE(f) << f.error().describe();
+    EXPECT_EQ(f->triggerId, 0u);
+    EXPECT_GT(f->timestampNs, last);  // host monotonic, increasing
+    last = f->timestampNs;
+  }
+}
+
 TEST_F(AravisFake, BayerIsDeliveredAsGray) {
   auto cam = createCamera("left", config("aravis", "Fake_1", "BayerRG8"));
   ASSERT_TRUE(cam);
