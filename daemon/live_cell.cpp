@@ -309,6 +309,9 @@ std::string LiveCell::metricsText() const {
   counter("projector_switches_total", "Projector coil writes acknowledged.", s.projector.switches);
   counter("projector_failures_total", "Projector coil writes that failed.", s.projector.failures);
   o << "# TYPE pickvision_pair_skew_us gauge\npickvision_pair_skew_us " << s.lastPairSkewUs << '\n';
+  o << "# TYPE pickvision_pair_max_skew_us gauge\npickvision_pair_max_skew_us " << s.pairing.maxAbsSkewNs / 1000 << '\n';
+  counter("pairs_total", "Stereo pairs made.", s.pairing.pairs);
+  counter("pairs_out_of_tolerance_total", "Frames of one trigger too far apart in time.", s.pairing.outOfTolerance);
   o << "# TYPE pickvision_free_slots gauge\npickvision_free_slots " << s.freeSlots << '\n';
   return o.str();
 }

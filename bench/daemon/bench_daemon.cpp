@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
   }
   const double wall = ms(Clock::now() - m0) / 1000;
   const long rss1 = rssKb();
-  std::printf("\n4. %d scenes, light stages, 160x120 images: %.1f s, %.0f scenes/s, CPU %.1f ms per scene\n"
+  std::printf("\n4. %d scenes, light stages, 160x120 images: %.1f s, %.0f scenes/s, CPU %.3f ms per scene\n"
               "  RSS %ld kB after warm-up, %ld kB at half, %ld kB at the end: growth %ld kB\n",
               memoryScenes, wall, memoryScenes / wall, (cpuSeconds() - cpu0) * 1000 / memoryScenes, rss0, rssMid, rss1,
               rss1 - rss0);

@@ -67,6 +67,7 @@ Pipeline::Pipeline(std::unique_ptr<Camera> left, std::unique_ptr<Camera> right, 
       projector_(projector),
       results_(results),
       pool_(options.poolSize, options.imageSize, options.imageType),
+      pairer_(options.checkPairSkew ? std::int64_t{options.pairToleranceUs} * 1000 : std::int64_t{1} << 62),
       toRange_(static_cast<size_t>(options.poolSize), FullPolicy::kRejectNewest),
       toExtract_(static_cast<size_t>(options.poolSize), FullPolicy::kBlock, std::chrono::seconds(1)),
       toPosition_(static_cast<size_t>(options.poolSize), FullPolicy::kBlock, std::chrono::seconds(1)),
@@ -194,9 +195,19 @@ Expected<void> Pipeline::exposeAndWait(std::uint64_t tid, bool projectorOn, bool
     if (reply[i].code != Errc::kOk) return fail(Errc::kCamera, reply[i].message.data());
   }
   if (withRight) {
+    // drivers/pairing.h decides: same trigger and timestamps within the tolerance.
+    pairer_.offer(Side::kLeft, FrameTag{reply[0].triggerId, reply[0].timestampNs, 0, 0});
+    const auto pair = pairer_.offer(Side::kRight, FrameTag{reply[1].triggerId, reply[1].timestampNs, 0, 1});
+    FrameTag dropped;
+    while (pairer_.popDiscarded(dropped)) {
+    }
+    {
+      std::lock_guard lock(pairingMutex_);
+      pairingStats_ = pairer_.stats();
+    }
     const std::int64_t skewNs = std::abs(reply[0].timestampNs - reply[1].timestampNs);
     skewUs_.store(static_cast<std::uint64_t>(skewNs / 1000), std::memory_order_relaxed);
-    if (options_.checkPairSkew && skewNs > static_cast<std::int64_t>(options_.pairToleranceUs) * 1000)
+    if (!pair)
       return fail(Errc::kCamera, "stereo pair skew " + std::to_string(skewNs / 1000) + " us exceeds the tolerance of " +
                                      std::to_string(options_.pairToleranceUs) + " us");
     reply[0].image.copyTo(slot.left);  // same size and type as the slot: no allocation
@@ -354,6 +365,10 @@ PipelineStats Pipeline::stats() const {
   s.dropped = dropped_.load();
   s.staleFrames = stale_.load();
   s.lastPairSkewUs = skewUs_.load();
+  {
+    std::lock_guard lock(pairingMutex_);
+    s.pairing = pairingStats_;
+  }
   s.capture = latency_->capture.get();
   s.range = latency_->range.get();
   s.extract = latency_->extract.get();

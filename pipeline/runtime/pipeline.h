@@ -32,6 +32,7 @@
 
 #include "common/error.h"
 #include "drivers/camera.h"
+#include "drivers/pairing.h"
 #include "drivers/io/projector.h"
 #include "pipeline/runtime/frame_pool.h"
 #include "pipeline/runtime/result_store.h"
@@ -69,6 +70,7 @@ struct PipelineStats {
   std::uint64_t dropped = 0;        // scenes dropped at a full queue
   std::uint64_t staleFrames = 0;    // frames of an earlier trigger discarded by pairing
   std::uint64_t lastPairSkewUs = 0;
+  PairingStats pairing;
   LatencyStats capture, range, extract, position, cycle;  // cycle: trigger to poses
   std::array<std::pair<const char*, QueueStats>, 7> queues{};
   CameraStats left, right;
@@ -141,6 +143,9 @@ class Pipeline {
   Projector& projector_;
   ResultStore& results_;
   FramePool pool_;
+  FramePairer pairer_;  // capture thread only (under captureMutex_)
+  mutable std::mutex pairingMutex_;
+  PairingStats pairingStats_;  // copy of pairer_.stats() for readers
   std::unique_ptr<Worker> workers_[2];
   SpscQueue<SceneSlot*> toRange_, toExtract_, toPosition_;
   std::thread stageThreads_[3];
