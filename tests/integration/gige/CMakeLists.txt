@@ -10,7 +10,7 @@ add_dependencies(test_gige pickvision-gvsim)
 
 foreach(t TwoCamerasDeliverTheScenesPairedByTrigger RoiAndMono16AreServedAsConfigured
           FramesStillArriveWithPacketLoss AKilledCameraIsLostAndReopenRestoresStreaming
-          TheProjectorCoilSwitchesBetweenPatternAndGray)
+          TheProjectorCoilSwitchesBetweenPatternAndGray AFrozenCameraInFreeRunIsLostByItsFrameTimeout)
   add_test(NAME gige.${t}
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_in_netns.sh $<TARGET_FILE:test_gige> --gtest_filter=Gige.${t})
   set_tests_properties(gige.${t} PROPERTIES LABELS "integration" SKIP_RETURN_CODE 77 TIMEOUT 60)

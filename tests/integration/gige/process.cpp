@@ -56,6 +56,10 @@ std::optional<std::string> Process::readLine(std::chrono::milliseconds timeout) 
   }
 }
 
+void Process::signal(int signal) {
+  if (pid_ > 0) ::kill(pid_, signal);
+}
+
 int Process::stop(int signal, rusage* usage) {
   if (pid_ <= 0) return 0;
   ::kill(pid_, signal);

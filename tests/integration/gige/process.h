@@ -26,6 +26,8 @@ class Process {
   // `usage`, when given, receives the child's resource usage (CPU time).
   int stop(int signal, rusage* usage = nullptr);
   pid_t pid() const { return pid_; }
+  // Sends `signal` without reaping (SIGSTOP / SIGCONT).
+  void signal(int signal);
 
  private:
   pid_t pid_ = -1;

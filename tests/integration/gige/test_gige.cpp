@@ -58,6 +58,7 @@ class Gvsim {
   }
   bool ready() const { return ready_; }
   int kill() { return proc_->stop(SIGKILL); }
+  void freeze(bool on) { proc_->signal(on ? SIGSTOP : SIGCONT); }
 
  private:
   std::unique_ptr<test::Process> proc_;
@@ -227,6 +228,40 @@ TEST_F(Gige, AKilledCameraIsLostAndReopenRestoresStreaming) {
   ASSERT_TRUE(f) << f.error().describe();
   EXPECT_TRUE(same(f->image, scenes[0].left));
   EXPECT_EQ(cam->stats().reconnects, 1u);
+}
+
+// A pulled cable: the camera stops answering without a word. In free run no trigger write
+// fails, so only the frame timeout and the register probe behind it can notice.
+TEST_F(Gige, AFrozenCameraInFreeRunIsLostByItsFrameTimeout) {
+  const auto scenes = writeScenes(dir_, 1, {160, 120});
+  Gvsim left(dir_, "left", kLeftIp);
+  ASSERT_TRUE(left.ready());
+  auto config = aravisConfig(kLeftIp);
+  config.trigger = "free";
+  config.frameTimeoutMs = 300;
+  auto cam = openCamera("left", config);
+  ASSERT_TRUE(cam);
+  auto f = cam->grab(2000ms);
+  ASSERT_TRUE(f) << f.error().describe();
+  EXPECT_EQ(f->triggerId, 0u);
+  EXPECT_TRUE(same(f->image, scenes[0].left));
+
+  left.freeze(true);
+  Error err;
+  for (int i = 0; i < 10 && cam->state() != CameraState::kLost; ++i) {
+    auto g = cam->grab(300ms);
+    if (!g) err = g.error();
+  }
+  EXPECT_EQ(cam->state(), CameraState::kLost);
+  EXPECT_EQ(err.code, Errc::kCamera) << err.describe();
+
+  left.freeze(false);
+  Expected<void> back = fail(Errc::kCamera, "not tried");
+  for (int i = 0; i < 5 && !back; ++i) back = cam->reopen();
+  ASSERT_TRUE(back) << back.error().describe();
+  auto h = cam->grab(2000ms);
+  ASSERT_TRUE(h) << h.error().describe();
+  EXPECT_TRUE(same(h->image, scenes[0].left));
 }
 
 // The projector sequence of one scene: coil on, stereo grab, coil off, gray grab; the
