@@ -1,5 +1,5 @@
 pv_add_library(pv_drivers
-  SOURCES camera.cpp camera_factory.cpp pairing.cpp
+  SOURCES camera.cpp camera_factory.cpp pairing.cpp trigger_ledger.cpp
           aravis/aravis_camera.cpp aravis/pixel_format.cpp
           v4l2/v4l2_camera.cpp v4l2/v4l2_formats.cpp
           replay/replay_camera.cpp

@@ -6,11 +6,10 @@
 // thread only fills the buffers we push and hands them back through pop. The control-lost
 // signal is raised on Aravis's heartbeat thread: its handler only sets an atomic flag.
 //
-// Frames and triggers: every trigger() is queued with the time it was issued; each buffer
-// the device sends (complete or not) answers the oldest queued trigger, a gap in the
-// device's frame ids answers one per missing frame, and a buffer that started before the
-// oldest queued trigger was issued answers none. So a frame is never tagged with the
-// trigger of another exposure, even after a lost frame.
+// Frames and triggers (drivers/trigger_ledger.h): every buffer the device sends, complete or
+// not, answers the oldest waiting trigger issued before the frame started; a gap in the
+// device's frame ids answers one per missing frame; an overdue trigger expires. So a frame is
+// never tagged with the trigger of another exposure, even after a lost frame.
 //
 // Timestamps: Aravis stamps each buffer with the host's CLOCK_REALTIME at the arrival of the
 // frame's first packet (arv_buffer_get_system_timestamp). We map it to CLOCK_MONOTONIC with
@@ -19,13 +18,13 @@
 #include <arpa/inet.h>
 #include <arv.h>
 
-#include <array>
 #include <ctime>
 #include <optional>
 
 #include "drivers/aravis/gobject_ptr.h"
 #include "drivers/aravis/pixel_format.h"
 #include "drivers/camera.h"
+#include "drivers/trigger_ledger.h"
 
 namespace pv {
 namespace {
@@ -34,17 +33,6 @@ std::int64_t clockNs(clockid_t id) {
   timespec ts{};
   clock_gettime(id, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-// A jump in frame ids beyond this is a counter restart, not lost frames.
-constexpr std::uint64_t kMaxFrameIdGap = 1000;
-
-// Frames missing between two frame ids of a GigE Vision device: 16-bit block ids wrap from
-// 65535 to 1 (0 is never used).
-std::uint64_t frameIdGap(std::uint64_t last, std::uint64_t id) {
-  if (id > last) return id - last - 1;
-  if (last > 60000 && id < 5536) return (65535 - last) + (id - 1);
-  return 0;  // the device restarted its counter
 }
 
 class AravisCamera final : public Camera {
@@ -65,12 +53,6 @@ class AravisCamera final : public Camera {
   void doClose() override { release(); }
 
  private:
-  struct Pending {
-    std::uint64_t triggerId = 0;
-    bool projectorOn = false;
-    std::int64_t issuedNs = 0;
-  };
-
   Expected<void> connect();
   Expected<void> configure();
   Expected<void> configureGigE();
@@ -79,8 +61,6 @@ class AravisCamera final : public Camera {
   Expected<Frame> onTimeout(std::chrono::milliseconds timeout);
   bool deviceAnswers();
   void pullStreamStatistics();
-  void accountFrameId(std::uint64_t frameId, std::int64_t hostNs);
-  std::optional<Pending> answerTrigger(std::int64_t hostNs);
   void release();
   std::string who() const { return name() + " camera " + config().id; }
   Error error(const std::string& what, const GErrorBox& e) const {
@@ -101,10 +81,7 @@ class AravisCamera final : public Camera {
   int width_ = 0, height_ = 0;
   std::size_t payload_ = 0;
   bool triggered_ = true;         // false in free run
-  std::array<Pending, 16> pending_{};
-  std::size_t pendingHead_ = 0, pendingSize_ = 0;
-  bool haveFrameId_ = false;
-  std::uint64_t lastFrameId_ = 0;
+  TriggerLedger ledger_;
   int consecutiveTimeouts_ = 0;
   // Aravis's cumulative stream counters as last read, to add only what is new.
   guint64 arvUnderruns_ = 0, gvResent_ = 0, gvMissing_ = 0;
@@ -224,8 +201,7 @@ Expected<void> AravisCamera::doOpen() {
 }
 
 Expected<void> AravisCamera::doStart() {
-  pendingSize_ = 0;
-  haveFrameId_ = false;
+  ledger_.clear();
   consecutiveTimeouts_ = 0;
   GErrorBox e;
   arv_camera_start_acquisition(camera_.get(), e.out());
@@ -236,44 +212,18 @@ Expected<void> AravisCamera::doStart() {
 Expected<void> AravisCamera::doTrigger(std::uint64_t triggerId, bool projectorOn) {
   if (!triggered_) return fail(Errc::kState, who() + ": trigger() in free run (trigger: free)");
   if (controlLost_.load(std::memory_order_acquire) || gone_) return fail(Errc::kCamera, who() + " is lost");
-  if (pendingSize_ == pending_.size()) {  // nobody grabs: the oldest trigger can no longer be told apart
-    pendingHead_ = (pendingHead_ + 1) % pending_.size();
-    --pendingSize_;
-  }
-  pending_[(pendingHead_ + pendingSize_) % pending_.size()] = {triggerId, projectorOn, clockNs(CLOCK_MONOTONIC)};
-  ++pendingSize_;
+  ledger_.issue(triggerId, projectorOn, clockNs(CLOCK_MONOTONIC));
   if (config().trigger != "software") return {};  // the I/O module pulses the line
   GErrorBox e;
   arv_camera_software_trigger(camera_.get(), e.out());
   if (e) {
     // The write already went through Aravis's GVCP retries: a failure means the device is
     // gone, and probing it again would only wait through the retries once more.
-    --pendingSize_;
+    ledger_.retract();
     gone_ = true;
     return std::unexpected(error("software trigger failed", e));
   }
   return {};
-}
-
-std::optional<AravisCamera::Pending> AravisCamera::answerTrigger(std::int64_t hostNs) {
-  if (pendingSize_ == 0) return std::nullopt;
-  const Pending p = pending_[pendingHead_];
-  if (p.issuedNs > hostNs) return std::nullopt;  // this exposure started before that trigger
-  pendingHead_ = (pendingHead_ + 1) % pending_.size();
-  --pendingSize_;
-  return p;
-}
-
-void AravisCamera::accountFrameId(std::uint64_t frameId, std::int64_t hostNs) {
-  if (haveFrameId_) {
-    const std::uint64_t gap = frameIdGap(lastFrameId_, frameId);
-    if (gap > 0 && gap <= kMaxFrameIdGap) {  // larger: the device restarted its counter
-      countDropped(gap);
-      for (std::uint64_t i = 0; i < gap && triggered_ && pendingSize_ > 0; ++i) answerTrigger(hostNs);
-    }
-  }
-  haveFrameId_ = true;
-  lastFrameId_ = frameId;
 }
 
 void AravisCamera::pullStreamStatistics() {
@@ -316,7 +266,8 @@ Expected<Frame> AravisCamera::doGrab(std::chrono::milliseconds timeout) {
     }
     const std::int64_t realNow = clockNs(CLOCK_REALTIME), monoNow = clockNs(CLOCK_MONOTONIC);
     const std::int64_t hostNs = static_cast<std::int64_t>(arv_buffer_get_system_timestamp(buffer)) - realNow + monoNow;
-    accountFrameId(arv_buffer_get_frame_id(buffer), hostNs);
+    const std::uint64_t missing = ledger_.noteFrameId(arv_buffer_get_frame_id(buffer), hostNs);
+    if (missing > 0) countDropped(missing);
     auto frame = frameFrom(buffer, hostNs);
     if (frame) {
       consecutiveTimeouts_ = 0;
@@ -324,7 +275,7 @@ Expected<Frame> AravisCamera::doGrab(std::chrono::milliseconds timeout) {
       return frame;
     }
     countFailed();  // missing packets, timeout, size mismatch: dropped, its trigger answered
-    if (triggered_) answerTrigger(hostNs);
+    if (triggered_) ledger_.answer(hostNs);
     arv_stream_push_buffer(stream_.get(), buffer);
   }
 }
@@ -349,7 +300,7 @@ Expected<Frame> AravisCamera::frameFrom(ArvBuffer* buffer, std::int64_t hostNs) 
   f.sequence = arv_buffer_get_frame_id(buffer);
   f.timestampNs = hostNs;
   if (triggered_) {
-    const auto p = answerTrigger(hostNs);
+    const auto p = ledger_.answer(hostNs);
     if (!p) return fail(Errc::kCamera, "unsolicited");  // no trigger of ours: not our exposure
     f.triggerId = p->triggerId;
     f.projectorOn = p->projectorOn;
@@ -371,11 +322,7 @@ bool AravisCamera::deviceAnswers() {
 Expected<Frame> AravisCamera::onTimeout(std::chrono::milliseconds timeout) {
   // The frame of the oldest trigger is overdue: it will not be matched any more.
   const std::int64_t now = clockNs(CLOCK_MONOTONIC);
-  const bool frameDue = !triggered_ || (pendingSize_ > 0 && now - pending_[pendingHead_].issuedNs >= timeout.count() * 1'000'000);
-  if (triggered_ && frameDue) {
-    pendingHead_ = (pendingHead_ + 1) % pending_.size();
-    --pendingSize_;
-  }
+  const bool frameDue = !triggered_ || ledger_.expire(now - timeout.count() * 1'000'000);
   // A pulled cable may never raise control-lost: ask the device something.
   if (!deviceAnswers()) {
     gone_ = true;
@@ -395,7 +342,7 @@ void AravisCamera::doStop() {
     GErrorBox e;
     arv_camera_stop_acquisition(camera_.get(), e.out());
   }
-  pendingSize_ = 0;
+  ledger_.clear();
 }
 
 void AravisCamera::release() {

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "drivers/camera.h"
+#include "drivers/trigger_ledger.h"
 #include "drivers/v4l2/v4l2_formats.h"
 
 namespace pv {
@@ -64,11 +65,6 @@ class V4l2Camera final : public Camera {
     void* data = MAP_FAILED;
     std::size_t length = 0;
   };
-  struct Pending {
-    std::uint64_t triggerId = 0;
-    bool projectorOn = false;
-    std::int64_t issuedNs = 0;
-  };
 
   Expected<void> setFormat();
   Expected<void> mapBuffers();
@@ -86,8 +82,7 @@ class V4l2Camera final : public Camera {
   int width_ = 0, height_ = 0, bytesPerLine_ = 0;
   cv::Mat out_;
   bool triggered_ = false;
-  std::array<Pending, 16> pending_{};
-  std::size_t pendingHead_ = 0, pendingSize_ = 0;
+  TriggerLedger ledger_;
   bool haveSequence_ = false;
   std::uint32_t lastSequence_ = 0;
   int consecutiveTimeouts_ = 0;
@@ -180,7 +175,7 @@ Expected<void> V4l2Camera::doStart() {
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (xioctl(fd_, VIDIOC_STREAMON, &type) < 0) return std::unexpected(sysError("VIDIOC_STREAMON", errno));
   streaming_ = true;
-  pendingSize_ = 0;
+  ledger_.clear();
   haveSequence_ = false;
   consecutiveTimeouts_ = 0;
   return {};
@@ -188,12 +183,7 @@ Expected<void> V4l2Camera::doStart() {
 
 Expected<void> V4l2Camera::doTrigger(std::uint64_t triggerId, bool projectorOn) {
   if (!triggered_) return fail(Errc::kState, who() + ": trigger() in free run (trigger: free)");
-  if (pendingSize_ == pending_.size()) {
-    pendingHead_ = (pendingHead_ + 1) % pending_.size();
-    --pendingSize_;
-  }
-  pending_[(pendingHead_ + pendingSize_) % pending_.size()] = {triggerId, projectorOn, monotonicNs()};
-  ++pendingSize_;
+  ledger_.issue(triggerId, projectorOn, monotonicNs());
   return {};
 }
 
@@ -242,11 +232,10 @@ Expected<Frame> V4l2Camera::doGrab(std::chrono::milliseconds timeout) {
     Frame f;
     if (triggered_) {
       // The first frame exposed after the oldest trigger answers it; earlier ones are not ours.
-      if (pendingSize_ == 0 || pending_[pendingHead_].issuedNs > ts) continue;
-      f.triggerId = pending_[pendingHead_].triggerId;
-      f.projectorOn = pending_[pendingHead_].projectorOn;
-      pendingHead_ = (pendingHead_ + 1) % pending_.size();
-      --pendingSize_;
+      const auto t = ledger_.answer(ts);
+      if (!t) continue;
+      f.triggerId = t->triggerId;
+      f.projectorOn = t->projectorOn;
     }
     consecutiveTimeouts_ = 0;
     f.image = out_;
@@ -261,7 +250,7 @@ void V4l2Camera::doStop() {
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   xioctl(fd_, VIDIOC_STREAMOFF, &type);
   streaming_ = false;
-  pendingSize_ = 0;
+  ledger_.clear();
 }
 
 void V4l2Camera::release() {
