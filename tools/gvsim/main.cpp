@@ -103,7 +103,11 @@ int main(int argc, char** argv) {
   app.add_option("--frames-per-scene", framesPerScene,
                  "without --io: frames served per scene (2 = pattern then gray for the left role)")
       ->check(CLI::Range(1, 1000));
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   if (serial.empty()) serial = role == "left" ? "GVSIM-L" : "GVSIM-R";
   if (serial.size() >= 16) {
     std::fprintf(stderr, "pickvision-gvsim: --serial '%s' is longer than 15 characters\n", serial.c_str());
