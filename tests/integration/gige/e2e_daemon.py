@@ -102,8 +102,14 @@ subprocess.run([PICKVISION, "simulate", "--out", sim, "--scenes", str(SCENES), "
                stdout=subprocess.DEVNULL)
 cell = os.path.join(sim, "cell.yaml")
 
-# 1. replay back-end: the reference poses
-d, robot = daemon(cell, ["--replay", sim], "daemon-replay")
+# 1. replay back-end: the reference poses. The replay frames are stamped when grabbed, so on a
+# loaded machine the pair tolerance must be as wide as for the simulated cameras below.
+replay_cell = os.path.join(sim, "cell-replay.yaml")
+with open(cell) as src, open(replay_cell, "w") as dst:
+    dst.write(src.read())
+    dst.write(f'\ncameras:\n  left: {{driver: replay, id: "{sim}"}}\n  right: {{driver: replay, id: "{sim}"}}\n'
+              '  pair_tolerance_us: 500000\n')
+d, robot = daemon(replay_cell, ["--replay", sim], "daemon-replay")
 reference = run_scenes(robot, SCENES)
 d.stop()
 if not any(reference):
