@@ -12,7 +12,8 @@ namespace {
 
 // Principal spreads (largest, smallest) of a 2-D point set given its centred scatter.
 std::pair<double, double> spreads(const Eigen::Matrix2d& scatter) {
-  const Eigen::Vector2d var = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
+  const Eigen::Vector2d var =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
   return {std::sqrt(std::max(var[1], 0.0)), std::sqrt(std::max(var[0], 0.0))};
 }
 
@@ -35,14 +36,13 @@ Expected<PlaneCalibration> fitPlaneAffine(std::span<const PlanePair> pairs) {
   size_t withTheta = 0;
   for (size_t i = 0; i < n; ++i) {
     const PlanePair& p = pairs[i];
-    if (!std::isfinite(p.u) || !std::isfinite(p.v) || !std::isfinite(p.x) || !std::isfinite(p.y) ||
-        std::isinf(p.theta))
+    if (!std::isfinite(p.u) || !std::isfinite(p.v) || !std::isfinite(p.x) || !std::isfinite(p.y) || std::isinf(p.theta))
       return fail(Errc::kInvalidArgument, "pair " + std::to_string(i) + " holds a non-finite number");
     if (!std::isnan(p.theta)) ++withTheta;
   }
   if (withTheta != 0 && withTheta != n)
-    return fail(Errc::kInvalidArgument, "theta is given for " + std::to_string(withTheta) + " of " +
-                                            std::to_string(n) + " pairs; give it for all or none");
+    return fail(Errc::kInvalidArgument, "theta is given for " + std::to_string(withTheta) + " of " + std::to_string(n) +
+                                            " pairs; give it for all or none");
   const bool fitTheta = withTheta == n;
 
   // Centring keeps the normal equations well conditioned for pixel coordinates in the

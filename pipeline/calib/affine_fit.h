@@ -13,8 +13,8 @@
 namespace pv {
 
 struct PlanePair {
-  double u = 0, v = 0;                            // pixels
-  double x = 0, y = 0;                            // mm, robot frame
+  double u = 0, v = 0;                                      // pixels
+  double x = 0, y = 0;                                      // mm, robot frame
   double theta = std::numeric_limits<double>::quiet_NaN();  // degrees; NaN = not measured
 };
 

@@ -23,8 +23,8 @@ RowDisparity rowDisparity(std::span<const cv::Point2f> left, std::span<const cv:
 
 PointRectification computePointRectification(const StereoCalibration& c) {
   PointRectification r;
-  cv::stereoRectify(cv::Mat(c.K1), c.D1, cv::Mat(c.K2), c.D2, c.imageSize, cv::Mat(c.R), cv::Mat(c.T), r.R1, r.R2,
-                    r.P1, r.P2, r.Q, cv::CALIB_ZERO_DISPARITY, -1);
+  cv::stereoRectify(cv::Mat(c.K1), c.D1, cv::Mat(c.K2), c.D2, c.imageSize, cv::Mat(c.R), cv::Mat(c.T), r.R1, r.R2, r.P1,
+                    r.P2, r.Q, cv::CALIB_ZERO_DISPARITY, -1);
   return r;
 }
 

@@ -20,7 +20,8 @@ std::string_view trim(std::string_view s) {
 
 std::string lower(std::string_view s) {
   std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(out.begin(), out.end(), out.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return out;
 }
 
@@ -52,7 +53,8 @@ bool parseNumber(std::string_view s, double& out) {
 
 // Columns of the table: required ones (all must exist), then the optional ones present.
 Expected<std::vector<int>> mapColumns(const std::vector<std::string>& present, const std::vector<std::string>& required,
-                                      const std::vector<std::string>& optional, PairTable& t, const std::string& where) {
+                                      const std::vector<std::string>& optional, PairTable& t,
+                                      const std::string& where) {
   std::vector<int> index;
   auto find = [&](const std::string& name) {
     const auto it = std::find(present.begin(), present.end(), name);
@@ -110,10 +112,9 @@ Expected<PairTable> parseCsv(std::string_view text, PairTable t, const std::vect
                                       " is field " + std::to_string(k + 1));
       double value = 0;
       if (!parseNumber(fields[k], value))
-        return fail(Errc::kParse, where + ": '" + std::string(fields[k]) + "' in column " + t.columns[c] +
-                                      " is not a number");
-      if (!std::isfinite(value))
-        return fail(Errc::kParse, where + ": column " + t.columns[c] + " is not finite");
+        return fail(Errc::kParse,
+                    where + ": '" + std::string(fields[k]) + "' in column " + t.columns[c] + " is not a number");
+      if (!std::isfinite(value)) return fail(Errc::kParse, where + ": column " + t.columns[c] + " is not finite");
       row.push_back(value);
     }
     t.rows.push_back(std::move(row));
@@ -185,8 +186,8 @@ Expected<PairTable> readPairTable(const std::filesystem::path& path, const std::
   auto text = readTextFile(path);
   if (!text) return std::unexpected(text.error());
   const auto first = text->find_first_not_of(" \t\r\n");
-  const bool json = path.extension() == ".json" ||
-                    (first != std::string::npos && ((*text)[first] == '[' || (*text)[first] == '{'));
+  const bool json =
+      path.extension() == ".json" || (first != std::string::npos && ((*text)[first] == '[' || (*text)[first] == '{'));
   return parsePairTable(*text, json ? "json" : "csv", path.string(), required, optional);
 }
 

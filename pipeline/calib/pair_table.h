@@ -16,8 +16,8 @@ namespace pv {
 struct PairTable {
   std::vector<std::string> columns;  // required columns, then the optional ones that exist
   std::vector<std::vector<double>> rows;
-  std::vector<int> lines;            // 1-based source line of each row (JSON: 1-based index)
-  std::string source;                // file name, for messages
+  std::vector<int> lines;  // 1-based source line of each row (JSON: 1-based index)
+  std::string source;      // file name, for messages
 
   // Index of a column in `columns`, -1 when absent.
   int column(std::string_view name) const;

@@ -28,7 +28,8 @@ Expected<void> checkSpread(std::span<const cv::Point3d> pts, const Vec3& c, cons
   }
   scatter /= static_cast<double>(pts.size());
   // Eigenvalues in increasing order: variances along the principal axes.
-  const Eigen::Vector3d var = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
+  const Eigen::Vector3d var =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
   const double s0 = std::sqrt(std::max(var[2], 0.0)), s1 = std::sqrt(std::max(var[1], 0.0));
   if (!(s0 > kMinSpread)) return fail(Errc::kInvalidArgument, std::string(what) + " points are coincident");
   if (!(s1 > kMinSpreadRatio * s0))

@@ -40,10 +40,10 @@ Pass runPass(const std::vector<StereoViewInput>& views, const std::vector<size_t
   const int flags = distortionFlags(options);
   cv::Mat K1, D1, K2, D2, rvecs, tvecs, perL, perR, perS, R, T, E, F;
   Pass p;
-  p.rmsLeft = cv::calibrateCamera(obj, left, size, K1, D1, rvecs, tvecs, cv::noArray(), cv::noArray(), perL, flags,
-                                  kCriteria);
-  p.rmsRight = cv::calibrateCamera(obj, right, size, K2, D2, rvecs, tvecs, cv::noArray(), cv::noArray(), perR,
-                                   flags, kCriteria);
+  p.rmsLeft =
+      cv::calibrateCamera(obj, left, size, K1, D1, rvecs, tvecs, cv::noArray(), cv::noArray(), perL, flags, kCriteria);
+  p.rmsRight =
+      cv::calibrateCamera(obj, right, size, K2, D2, rvecs, tvecs, cv::noArray(), cv::noArray(), perR, flags, kCriteria);
   p.rms = cv::stereoCalibrate(obj, left, right, K1, D1, K2, D2, size, R, T, E, F, perS,
                               flags | cv::CALIB_USE_INTRINSIC_GUESS, kCriteria);
   for (size_t k = 0; k < active.size(); ++k) {
@@ -152,19 +152,19 @@ Expected<StereoCalibResult> calibrateStereo(const std::vector<StereoViewInput>& 
     for (const auto* c : {&v.cornersLeft, &v.cornersRight})
       if (!c->empty() && c->size() != corners)
         return fail(Errc::kInvalidArgument, "view " + v.left + ": " + std::to_string(c->size()) +
-                                            " corners, the board has " + std::to_string(corners));
+                                                " corners, the board has " + std::to_string(corners));
     if (!r.foundLeft || !r.foundRight)
-      r.rejected = std::string("board not found in the ") +
-                   (!r.foundLeft && !r.foundRight ? "left and right images" : !r.foundLeft ? "left image" : "right image");
+      r.rejected = std::string("board not found in the ") + (!r.foundLeft && !r.foundRight ? "left and right images"
+                                                             : !r.foundLeft                ? "left image"
+                                                                                           : "right image");
     else
       active.push_back(i);
     result.views.push_back(r);
   }
   const size_t minViews = static_cast<size_t>(std::max(options.minViews, 3));
   if (active.size() < minViews) {
-    std::string msg = "too few valid views: " + std::to_string(active.size()) + " of " +
-                      std::to_string(views.size()) + " pairs show the whole board in both images (at least " +
-                      std::to_string(minViews) + " needed)";
+    std::string msg = "too few valid views: " + std::to_string(active.size()) + " of " + std::to_string(views.size()) +
+                      " pairs show the whole board in both images (at least " + std::to_string(minViews) + " needed)";
     if (const std::string nf = listNotFound(result.views); !nf.empty()) msg += "; board not found in " + nf;
     return fail(Errc::kInvalidArgument, msg);
   }

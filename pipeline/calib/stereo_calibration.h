@@ -17,8 +17,8 @@
 namespace pv {
 
 struct ChessboardSpec {
-  cv::Size inner;         // inner corners: columns x rows
-  double squareMm = 0;    // side of one square; the unit of T
+  cv::Size inner;       // inner corners: columns x rows
+  double squareMm = 0;  // side of one square; the unit of T
 };
 
 // Finds the inner corners of a chessboard in an 8-bit mono image: the classic detector
@@ -35,31 +35,31 @@ bool alignCornerOrder(const std::vector<cv::Point2f>& reference, std::vector<cv:
 std::vector<cv::Point3f> chessboardObjectPoints(const ChessboardSpec& board);
 
 struct StereoViewInput {
-  std::string left, right;                     // file names, for the report
+  std::string left, right;                             // file names, for the report
   std::vector<cv::Point2f> cornersLeft, cornersRight;  // empty = board not found
 };
 
 struct StereoViewReport {
   std::string left, right;
   bool foundLeft = false, foundRight = false;
-  double rmsLeft = -1, rmsRight = -1;  // px, per camera, last calibration the view took part in
-  double rms = -1;                     // px, stereo per-view RMS (both cameras)
+  double rmsLeft = -1, rmsRight = -1;          // px, per camera, last calibration the view took part in
+  double rms = -1;                             // px, stereo per-view RMS (both cameras)
   double epipolarMean = -1, epipolarMax = -1;  // px, with the final calibration (also when rejected)
   bool used = false;
-  std::string rejected;                // why it is not used; empty when used
+  std::string rejected;  // why it is not used; empty when used
 };
 
 struct StereoCalibOptions {
-  int minViews = 5;             // never reject below this many views
+  int minViews = 5;  // never reject below this many views
   ViewRejection rejection;
-  bool rationalModel = false;   // 8 distortion coefficients instead of 5
-  bool fixK3 = false;           // keep k3 at 0 (narrow lenses, few views)
+  bool rationalModel = false;  // 8 distortion coefficients instead of 5
+  bool fixK3 = false;          // keep k3 at 0 (narrow lenses, few views)
 };
 
 struct StereoCalibResult {
-  StereoCalibration calib;     // camera_to_robot identity
-  double rms = 0;              // px, stereo RMS reprojection error over the used views
-  double rmsLeft = 0, rmsRight = 0;  // px, intrinsic calibration of each camera
+  StereoCalibration calib;                   // camera_to_robot identity
+  double rms = 0;                            // px, stereo RMS reprojection error over the used views
+  double rmsLeft = 0, rmsRight = 0;          // px, intrinsic calibration of each camera
   double epipolarMean = 0, epipolarMax = 0;  // px, |y_left - y_right| after rectification
   int usedViews = 0;
   std::vector<StereoViewReport> views;  // one per input view, in input order

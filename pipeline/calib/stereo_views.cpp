@@ -1,8 +1,7 @@
 #include "pipeline/calib/stereo_views.h"
 
-#include <glob.h>
-
 #include <algorithm>
+#include <glob.h>
 
 #include <opencv2/core.hpp>
 

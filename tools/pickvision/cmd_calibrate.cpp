@@ -28,16 +28,19 @@ using nlohmann::json;
 constexpr int kExitFailure = 1;
 constexpr int kExitBadInput = 2;
 
+// File names and messages may hold bytes that are not UTF-8; they are replaced, not fatal.
+std::string dumpJson(const json& j, int indent) { return j.dump(indent, ' ', false, json::error_handler_t::replace); }
+
 // Reports an error on stderr (and as JSON on stdout with --json); returns the exit code.
 int report(bool asJson, const std::string& message, int code) {
   std::fprintf(stderr, "pickvision calibrate: %s\n", message.c_str());
-  if (asJson) std::printf("%s\n", json{{"ok", false}, {"error", message}}.dump().c_str());
+  if (asJson) std::printf("%s\n", dumpJson(json{{"ok", false}, {"error", message}}, -1).c_str());
   return code;
 }
 
 int exitCodeOf(const Error& e) {
   return e.code == Errc::kInvalidArgument || e.code == Errc::kNotFound || e.code == Errc::kParse ? kExitBadInput
-                                                                                               : kExitFailure;
+                                                                                                 : kExitFailure;
 }
 
 json matrixJson(const cv::Matx44d& m) {
@@ -100,14 +103,15 @@ std::string pxText(double x) {
 }
 
 void printStereoText(const StereoCalibResult& r, const std::string& c2rSource, const std::string& out) {
-  std::printf("%-4s %-20s %-20s %-5s %7s %7s %7s %7s %7s  %s\n", "view", "left", "right", "board", "rms_px",
-              "left", "right", "epi", "epi_max", "status");
+  std::printf("%-4s %-20s %-20s %-5s %7s %7s %7s %7s %7s  %s\n", "view", "left", "right", "board", "rms_px", "left",
+              "right", "epi", "epi_max", "status");
   int n = 0;
   for (const auto& v : r.views) {
     const std::string found = std::string(v.foundLeft ? "L" : "-") + (v.foundRight ? "R" : "-");
     std::printf("%-4d %-20s %-20s %-5s %7s %7s %7s %7s %7s  %s\n", ++n, fs::path(v.left).filename().c_str(),
                 fs::path(v.right).filename().c_str(), found.c_str(), pxText(v.rms).c_str(), pxText(v.rmsLeft).c_str(),
-                pxText(v.rmsRight).c_str(), pxText(v.epipolarMean).c_str(), pxText(v.epipolarMax).c_str(), (v.used ? std::string("used") : "rejected: " + v.rejected).c_str());
+                pxText(v.rmsRight).c_str(), pxText(v.epipolarMean).c_str(), pxText(v.epipolarMax).c_str(),
+                (v.used ? std::string("used") : "rejected: " + v.rejected).c_str());
   }
   std::printf("views used: %d of %zu\n", r.usedViews, r.views.size());
   std::printf("RMS reprojection error: %.4f px (left camera alone %.4f px, right %.4f px)\n", r.rms, r.rmsLeft,
@@ -175,7 +179,7 @@ int runStereo(const StereoArgs& a) {
   if (auto ok = saveCalibration(a.out, result->calib); !ok)
     return report(a.json, "cannot write " + a.out + ": " + ok.error().message, kExitFailure);
   if (a.json)
-    std::printf("%s\n", stereoJson(*result, c2rSource, a.out).dump(2).c_str());
+    std::printf("%s\n", dumpJson(stereoJson(*result, c2rSource, a.out), 2).c_str());
   else
     printStereoText(*result, c2rSource, a.out);
   int rc = 0;
@@ -203,7 +207,8 @@ void registerStereo(CLI::App& parent, int& rc) {
                   "take camera_to_robot from this file (default: keep the one of an existing --out, else identity)");
   cmd->add_flag("--json", a->json, "machine-readable report on stdout");
   cmd->add_option("--min-views", a->options.minViews, "never reject below this many views")->capture_default_str();
-  cmd->add_option("--max-view-rms", a->options.rejection.maxViewRms, "px: a view above this is rejected")->capture_default_str();
+  cmd->add_option("--max-view-rms", a->options.rejection.maxViewRms, "px: a view above this is rejected")
+      ->capture_default_str();
   cmd->add_flag("--rational", a->options.rationalModel, "8-coefficient rational distortion model");
   cmd->add_flag("--fix-k3", a->options.fixK3, "keep the k3 distortion coefficient at 0");
   cmd->add_option("--max-rms", a->maxRms, "exit 1 when the RMS reprojection error is above this (px)");
@@ -234,12 +239,14 @@ int runCamera(const CameraArgs& a) {
   if (a.json) {
     json views = json::array();
     for (const auto& v : r->views)
-      views.push_back({{"file", v.file}, {"found", v.found}, {"rms_px", v.rms < 0 ? json() : json(v.rms)},
-                       {"used", v.used}, {"rejected", v.used ? json() : json(v.rejected)}});
-    std::printf("%s\n", json{{"ok", true}, {"out", a.out}, {"rms_px", r->intrinsics.rms}, {"used_views", r->usedViews},
-                             {"views", views}}
-                            .dump(2)
-                            .c_str());
+      views.push_back({{"file", v.file},
+                       {"found", v.found},
+                       {"rms_px", v.rms < 0 ? json() : json(v.rms)},
+                       {"used", v.used},
+                       {"rejected", v.used ? json() : json(v.rejected)}});
+    const json out{
+        {"ok", true}, {"out", a.out}, {"rms_px", r->intrinsics.rms}, {"used_views", r->usedViews}, {"views", views}};
+    std::printf("%s\n", dumpJson(out, 2).c_str());
     return 0;
   }
   std::printf("%-4s %-28s %-5s %7s  %s\n", "view", "file", "board", "rms_px", "status");
@@ -298,15 +305,16 @@ int runRigid(const RobotArgs& a) {
   if (a.json) {
     json points = json::array();
     for (size_t i = 0; i < res.size(); ++i) points.push_back({{"line", table->lines[i]}, {"residual_mm", res[i]}});
-    std::printf("%s\n", json{{"ok", true}, {"mode", "rigid"}, {"out", out}, {"pairs", res.size()}, {"rmse_mm", rmse},
-                             {"camera_to_robot", matrixJson(*T)}, {"points", points}}
-                            .dump(2)
-                            .c_str());
+    const json doc{{"ok", true},          {"mode", "rigid"}, {"out", out},
+                   {"pairs", res.size()}, {"rmse_mm", rmse}, {"camera_to_robot", matrixJson(*T)},
+                   {"points", points}};
+    std::printf("%s\n", dumpJson(doc, 2).c_str());
     return 0;
   }
   std::printf("%-24s %12s\n", "pair", "residual_mm");
   for (size_t i = 0; i < res.size(); ++i)
-    std::printf("%-24s %12.4f%s\n", table->where(i).c_str(), res[i], res[i] > 3 * rmse && res.size() > 3 ? "  <- check" : "");
+    std::printf("%-24s %12.4f%s\n", table->where(i).c_str(), res[i],
+                res[i] > 3 * rmse && res.size() > 3 ? "  <- check" : "");
   std::printf("pairs: %zu\nRMSE: %.4f mm\n", res.size(), rmse);
   printMatrix("camera_to_robot", *T);
   std::printf("wrote %s\n", out.c_str());
@@ -346,13 +354,18 @@ int runPlane(const RobotArgs& a) {
       points.push_back(p);
     }
     const cv::Matx23d& m = fit->xy;
-    json out{{"ok", true}, {"mode", "plane"}, {"out", a.out}, {"pairs", mm.size()}, {"rmse_mm", fit->rmseMm},
-             {"xy", {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}}}, {"points", points}};
+    json out{{"ok", true},
+             {"mode", "plane"},
+             {"out", a.out},
+             {"pairs", mm.size()},
+             {"rmse_mm", fit->rmseMm},
+             {"xy", {{m(0, 0), m(0, 1), m(0, 2)}, {m(1, 0), m(1, 1), m(1, 2)}}},
+             {"points", points}};
     if (theta) {
       out["rmse_deg"] = fit->rmseDeg;
       out["theta"] = {(*fit->theta)[0], (*fit->theta)[1], (*fit->theta)[2]};
     }
-    std::printf("%s\n", out.dump(2).c_str());
+    std::printf("%s\n", dumpJson(out, 2).c_str());
     return 0;
   }
   std::printf("%-24s %12s%s\n", "pair", "residual_mm", theta ? "  residual_deg" : "");
@@ -390,7 +403,8 @@ void registerRobot(CLI::App& parent, int& rc) {
 }  // namespace
 
 void registerCalibrate(CLI::App& app, int& rc) {
-  auto* cmd = app.add_subcommand("calibrate", "calibration tools: stereo pair, one camera, camera to robot, image to robot plane");
+  auto* cmd = app.add_subcommand("calibrate",
+                                 "calibration tools: stereo pair, one camera, camera to robot, image to robot plane");
   cmd->require_subcommand(1);
   registerStereo(*cmd, rc);
   registerCamera(*cmd, rc);

@@ -2,7 +2,7 @@
 # and the stereo calibration on the real chessboard pairs of Debian's opencv-doc.
 pv_add_test(test_calib
   SOURCES test_plane_calibration.cpp test_rigid_fit.cpp test_affine_fit.cpp test_epipolar.cpp test_pair_table.cpp
-          test_stereo_calibration.cpp
+          test_stereo_calibration.cpp test_stereo_synthetic.cpp
   DEPS pv_calib)
 
 # The real pickvision binary on the real pairs (a few seconds: each stereo run detects 26

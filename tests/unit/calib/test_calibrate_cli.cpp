@@ -1,14 +1,12 @@
 // Black-box tests of `pickvision calibrate`: the real binary on the real opencv-doc pairs and
 // on generated point-pair files.
-#include <gtest/gtest.h>
-
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <unistd.h>
 
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -36,9 +34,8 @@ struct CliRun {
 class CalibrateCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("pv_calibrate_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() / ("pv_calibrate_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -65,13 +62,14 @@ class CalibrateCli : public ::testing::Test {
 };
 
 #define SKIP_WITHOUT_DATA() \
-  if (!haveData()) GTEST_SKIP() << "opencv-doc is not installed (" << kData << "; scripts/packages/base.txt installs it)"
+  if (!haveData())          \
+  GTEST_SKIP() << "opencv-doc is not installed (" << kData << "; scripts/packages/base.txt installs it)"
 
 cv::Matx44d truthCameraToRobot() {
   cv::Matx33d R;
   cv::Rodrigues(cv::Vec3d(3.1, 0.05, 0.2), R);
-  return {R(0, 0), R(0, 1), R(0, 2), 410.0, R(1, 0), R(1, 1), R(1, 2), -85.0, R(2, 0), R(2, 1), R(2, 2), 1320.0,
-          0, 0, 0, 1};
+  return {R(0, 0), R(0, 1), R(0, 2), 410.0,  R(1, 0), R(1, 1), R(1, 2), -85.0,
+          R(2, 0), R(2, 1), R(2, 2), 1320.0, 0,       0,       0,       1};
 }
 
 // Writes a rigid pair file for `T`, 0.1 mm noise, with a comment and a blank line.
@@ -96,7 +94,8 @@ TEST_F(CalibrateCli, StereoOnTheOpencvDocPairsMeetsTheTargets) {
   cv::FileStorage c2r(path("c2r.yaml"), cv::FileStorage::WRITE);
   c2r << "camera_to_robot" << cv::Mat(truthCameraToRobot());
   c2r.release();
-  const CliRun r = run(stereoArgs(out) + " --json --max-rms 0.5 --max-epipolar 0.5 --camera-to-robot " + path("c2r.yaml"));
+  const CliRun r =
+      run(stereoArgs(out) + " --json --max-rms 0.5 --max-epipolar 0.5 --camera-to-robot " + path("c2r.yaml"));
   ASSERT_EQ(r.rc, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_TRUE(j["ok"].get<bool>());
@@ -156,7 +155,7 @@ TEST_F(CalibrateCli, RobotCalibrationSurvivesAStereoRecalibration) {
 TEST_F(CalibrateCli, StereoInputErrorsExitTwoNamingTheFiles) {
   SKIP_WITHOUT_DATA();
   CliRun r = run("stereo --board 9x6 --square 25 --left '" + path("nothing*.png") + "' --right '" + kData +
-              "/right0*.jpg' --out " + path("s.yaml"));
+                 "/right0*.jpg' --out " + path("s.yaml"));
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("nothing*.png' matches no file"), std::string::npos) << r.err;
 
@@ -196,8 +195,8 @@ TEST_F(CalibrateCli, TooFewViewsWithTheBoardExitTwo) {
     ASSERT_TRUE(cv::imwrite(path("left" + std::to_string(i) + ".png"), flat));
     ASSERT_TRUE(cv::imwrite(path("right" + std::to_string(i) + ".png"), flat));
   }
-  const CliRun r = run("stereo --board 9x6 --square 25 --left '" + path("left*.png") + "' --right '" + path("right*.png") +
-                    "' --out " + path("s.yaml") + " --json");
+  const CliRun r = run("stereo --board 9x6 --square 25 --left '" + path("left*.png") + "' --right '" +
+                       path("right*.png") + "' --out " + path("s.yaml") + " --json");
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("too few valid views: 0 of 2"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("left2.png"), std::string::npos) << r.err;
@@ -214,7 +213,8 @@ TEST_F(CalibrateCli, RobotRefusesBadPairFilesAndLeavesTheCalibrationAlone) {
   ASSERT_TRUE(saveCalibration(path("stereo.yaml"), c));
   const std::string original = readTextFile(path("stereo.yaml")).value();
 
-  ASSERT_TRUE(writeFileAtomic(path("bad.csv"), "cam_x,cam_y,cam_z,robot_x,robot_y,robot_z\n1,2,3,4,5,6\n\n1,2,3,4,five,6\n"));
+  ASSERT_TRUE(
+      writeFileAtomic(path("bad.csv"), "cam_x,cam_y,cam_z,robot_x,robot_y,robot_z\n1,2,3,4,5,6\n\n1,2,3,4,five,6\n"));
   CliRun r = run("robot --pairs " + path("bad.csv") + " --calib " + path("stereo.yaml"));
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("bad.csv:4: 'five' in column robot_y is not a number"), std::string::npos) << r.err;
@@ -226,7 +226,8 @@ TEST_F(CalibrateCli, RobotRefusesBadPairFilesAndLeavesTheCalibrationAlone) {
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("collinear"), std::string::npos) << r.err;
 
-  ASSERT_TRUE(writeFileAtomic(path("two.csv"), "cam_x,cam_y,cam_z,robot_x,robot_y,robot_z\n0,0,1,0,0,0\n1,0,1,1,0,0\n"));
+  ASSERT_TRUE(
+      writeFileAtomic(path("two.csv"), "cam_x,cam_y,cam_z,robot_x,robot_y,robot_z\n0,0,1,0,0,0\n1,0,1,1,0,0\n"));
   r = run("robot --pairs " + path("two.csv") + " --calib " + path("stereo.yaml"));
   EXPECT_EQ(r.rc, 2);
   EXPECT_NE(r.err.find("at least 3"), std::string::npos) << r.err;
@@ -282,8 +283,9 @@ TEST_F(CalibrateCli, CameraIntrinsicsGoIntoThePlaneCalibration) {
   auto cam = loadIntrinsics(path("cam.yaml"));
   ASSERT_TRUE(cam) << cam.error().message;
 
-  ASSERT_TRUE(writeFileAtomic(path("p.csv"), "u v x y theta\n0 0 0 0 90\n600 0 0 -240 90\n0 400 -160 0 90\n"
-                                             "600 400 -160 -240 90\n"));
+  ASSERT_TRUE(writeFileAtomic(path("p.csv"),
+                              "u v x y theta\n0 0 0 0 90\n600 0 0 -240 90\n0 400 -160 0 90\n"
+                              "600 400 -160 -240 90\n"));
   r = run("robot --plane --pairs " + path("p.csv") + " --out " + path("plane.yaml") + " --intrinsics " +
           path("cam.yaml"));
   ASSERT_EQ(r.rc, 0) << r.err;

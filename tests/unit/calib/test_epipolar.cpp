@@ -1,8 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <random>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
 #include "pipeline/calib/epipolar.h"

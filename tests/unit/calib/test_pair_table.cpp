@@ -1,8 +1,8 @@
-#include <gtest/gtest.h>
-
+#include <filesystem>
+#include <random>
 #include <unistd.h>
 
-#include <filesystem>
+#include <gtest/gtest.h>
 
 #include "common/files.h"
 #include "pipeline/calib/pair_table.h"
@@ -94,6 +94,32 @@ TEST(PairTable, ReadsFilesByContent) {
   t = readPairTable(p, {"u"}, {});
   ASSERT_FALSE(t);
   EXPECT_EQ(t.error().code, Errc::kNotFound);
+}
+
+TEST(PairTable, SurvivesArbitraryBytes) {
+  // Mutations of a valid file (and random bytes): either a table or an error, never a crash.
+  const std::string valid = "u,v,x,y,theta\n1,2,3,4,5\n6,7,8,9,10\n";
+  const std::string json = R"([{"u": 1, "v": 2, "x": 3, "y": 4}])";
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int i = 0; i < 2000; ++i) {
+    std::string text = i % 2 ? valid : json;
+    const int edits = 1 + i % 5;
+    for (int e = 0; e < edits; ++e) {
+      const size_t at = static_cast<size_t>(byte(rng)) % text.size();
+      text[at] = static_cast<char>(byte(rng));
+    }
+    if (i % 7 == 0) text.resize(static_cast<size_t>(byte(rng)) % text.size());
+    auto t = parsePairTable(text, i % 3 ? "csv" : "json", "fuzz", {"u", "v", "x", "y"}, {"theta"});
+    if (t) {
+      for (const auto& row : t->rows) {
+        EXPECT_GE(row.size(), 4u);
+        for (double d : row) EXPECT_TRUE(std::isfinite(d));
+      }
+    } else {
+      EXPECT_FALSE(t.error().message.empty());
+    }
+  }
 }
 
 }  // namespace pv

@@ -1,9 +1,8 @@
-#include <gtest/gtest.h>
-
-#include <unistd.h>
-
 #include <cmath>
 #include <filesystem>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
 
 #include "common/angles.h"
 #include "common/files.h"

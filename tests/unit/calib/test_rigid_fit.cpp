@@ -1,8 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <random>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 
 #include "pipeline/calib/rigid_fit.h"
@@ -89,8 +88,8 @@ TEST(RigidFit, CoplanarNoisyPointsStillGiveAProperRotation) {
     const Pairs p = generate(6, 0.3, seed, true);
     auto T = fitRigid(p.cam, p.robot);
     ASSERT_TRUE(T) << T.error().message;
-    const cv::Matx33d R((*T)(0, 0), (*T)(0, 1), (*T)(0, 2), (*T)(1, 0), (*T)(1, 1), (*T)(1, 2), (*T)(2, 0),
-                        (*T)(2, 1), (*T)(2, 2));
+    const cv::Matx33d R((*T)(0, 0), (*T)(0, 1), (*T)(0, 2), (*T)(1, 0), (*T)(1, 1), (*T)(1, 2), (*T)(2, 0), (*T)(2, 1),
+                        (*T)(2, 2));
     EXPECT_NEAR(cv::determinant(R), 1.0, 1e-9);
     EXPECT_LT(maxAbsDiff(*T, fitRigidReference(p.cam, p.robot)), 1e-6);
     for (const auto& c : p.cam) EXPECT_LT(cv::norm(apply(*T, c) - apply(kTruth, c)), 1.5);

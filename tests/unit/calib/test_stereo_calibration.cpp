@@ -1,12 +1,10 @@
 // Stereo calibration on real chessboard pairs: Debian's opencv-doc ships left01..14.jpg and
 // right01..14.jpg (no pair 10), 640x480, 9x6 inner corners; the square size is not
 // published, 25 mm is assumed (it only scales T).
-#include <gtest/gtest.h>
-
+#include <filesystem>
 #include <unistd.h>
 
-#include <filesystem>
-
+#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
 #include "pipeline/calib/camera_calibration.h"
