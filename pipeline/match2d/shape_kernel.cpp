@@ -16,7 +16,9 @@ void templateContour(const cv::Mat& templ, const cv::Mat& mask, cv::Point2d cent
   contour::computeEdgeCodes(templ, minContrast, true, gx, gy, codes);
   cv::Mat inside(templ.size(), CV_8U, cv::Scalar(255));
   if (!mask.empty()) cv::threshold(mask, inside, 0, 255, cv::THRESH_BINARY);
-  cv::erode(inside, inside, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, 0);
+  // Points near the mask border would meet the edge between the part and whatever surrounds
+  // it in the image, which the template does not show: keep them away from it.
+  cv::erode(inside, inside, cv::Mat(), cv::Point(-1, -1), mask.empty() ? 1 : 3, cv::BORDER_CONSTANT, 0);
   struct Cand { float mag; int x, y; };
   std::vector<Cand> cands;
   for (int y = 0; y < templ.rows; ++y)

@@ -18,6 +18,9 @@ constexpr int kMinTopFeatures = 16;
 constexpr int kDefaultFeatures = 400;  // full resolution
 constexpr double kCoarseSlack = 0.15;  // top-level threshold below minScore
 constexpr double kMaxCoarseStep = 20;  // degrees
+constexpr int kTopCodeTolerance = 0;
+constexpr double kTopShare = 0.6;      // top-level threshold = kTopShare * minScore
+constexpr int kExtraPlaces = 12;       // top-level places kept beyond 4 per wanted match
 
 int featuresAt(int base, int level) { return std::max(24, base >> level); }
 
@@ -88,7 +91,11 @@ void ShapeMatcher::prepare(const cv::Mat& gray, int level, int top, ImageLevel& 
   // The top level is searched on a coarse grid, so edges are widened by a pixel there; below,
   // the grid is fine and an exact hit keeps textured parts from scoring wrong poses high.
   contour::dilateCodes(codes, level == top ? 1 : 0, dilated);
-  contour::computeResponses(dilated, rule_, out.responses);
+  // On the top level a wider position tolerance meets dense texture; accepting only the exact
+  // direction code there keeps background clutter from scoring like the part.
+  contour::MatchRule rule = rule_;
+  if (level == top) rule.codeTolerance = kTopCodeTolerance;
+  contour::computeResponses(dilated, rule, out.responses);
   out.rows = gray.rows;
 }
 
@@ -114,7 +121,8 @@ std::vector<Match> ShapeMatcher::coarse(const ImageLevel& img, int level) const 
           if (mp[x] > bp[x]) { bp[x] = mp[x]; ip[x] = idx; }
       }
     }
-  const int needed = std::max(1, static_cast<int>(std::ceil((params_.minScore - kCoarseSlack) * n)));
+  // Exact codes on the top level score a true pose lower than the final measure does.
+  const int needed = std::max(1, static_cast<int>(std::ceil(kTopShare * params_.minScore * n)));
   cv::Mat dil;
   cv::dilate(best, dil, cv::Mat());
   std::vector<Match> peaks;
@@ -126,7 +134,7 @@ std::vector<Match> ShapeMatcher::coarse(const ImageLevel& img, int level) const 
       peaks.push_back({double(x), double(y), angles[idx % nA], scales[idx / nA], double(v) / n});
     }
   MatchParams p = params_;
-  p.maxMatches = 2 * params_.maxMatches + 4;
+  p.maxMatches = 4 * params_.maxMatches + kExtraPlaces;
   const auto places = suppressOverlaps(std::move(peaks), std::min(size_.width, size_.height) / double(1 << level), p);
   // The top level is small and forgiving, so a wrong pose can win at the right place (a
   // half-symmetric part, a scale range). Every place therefore goes down with its best few
