@@ -27,13 +27,13 @@ inline const std::vector<std::string>& partNames() {
 // Draws part `name` filled with `value` (holes with `holeValue`), centred on `at` rotated by
 // `angle` degrees (getRotationMatrix2D sign), anti-aliased with 1/16 px precision.
 inline void drawPart(cv::Mat& img, const std::string& name, cv::Point2d at, double angle, int value,
-                     int holeValue) {
-  const double a = angle * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
+                     int holeValue, double scale = 1.0) {
+  const double a = angle * CV_PI / 180.0, c = std::cos(a) * scale, s = std::sin(a) * scale;
   auto map = [&](double x, double y) { return cv::Point2d(at.x + c * x + s * y, at.y - s * x + c * y); };
   constexpr int kShift = 4;
   auto fix = [](cv::Point2d p) { return cv::Point(cvRound(p.x * 16), cvRound(p.y * 16)); };
   auto disc = [&](double x, double y, double r, int v) {
-    cv::circle(img, fix(map(x, y)), cvRound(r * 16), cv::Scalar(v), cv::FILLED, cv::LINE_AA, kShift);
+    cv::circle(img, fix(map(x, y)), cvRound(r * scale * 16), cv::Scalar(v), cv::FILLED, cv::LINE_AA, kShift);
   };
   auto box = [&](double x0, double y0, double x1, double y1, int v) {
     const cv::Point pts[4] = {fix(map(x0, y0)), fix(map(x1, y0)), fix(map(x1, y1)), fix(map(x0, y1))};
@@ -65,7 +65,7 @@ struct PartScene {
 };
 
 // `models` lists the part of every cell (3 x 2 cells of an 840 x 600 image), in order.
-inline PartScene makePartScene(const std::vector<std::string>& models, unsigned seed) {
+inline PartScene makePartScene(const std::vector<std::string>& models, unsigned seed, double scale = 1.0) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> jitter(-25, 25), turn(0, 360), light(0.85, 1.15);
   constexpr int kW = 840, kH = 600, kTable = 70, kPart = 185;
@@ -77,11 +77,11 @@ inline PartScene makePartScene(const std::vector<std::string>& models, unsigned 
     const cv::Point2d at(140 + 280 * (i % 3) + jitter(rng), 150 + 300 * (i / 3) + jitter(rng));
     PartTruth t{models[i], 0, 0, turn(rng)};
     cv::Mat sil = cv::Mat::zeros(kH, kW, CV_8U);
-    drawPart(sil, t.model, at, t.angle, 255, 0);
+    drawPart(sil, t.model, at, t.angle, 255, 0, scale);
     const cv::Moments m = cv::moments(sil, false);
     t.u = m.m10 / m.m00;
     t.v = m.m01 / m.m00;
-    drawPart(img, t.model, at, t.angle, kPart, kTable);
+    drawPart(img, t.model, at, t.angle, kPart, kTable, scale);
     out.parts.push_back(t);
   }
   img.convertTo(f, CV_32F);
