@@ -1,2 +1,5 @@
-# Unit tests of match2d.
-pv_add_test(test_match2d SOURCES test_match.cpp test_sort2d.cpp DEPS pv_match2d)
+# Unit tests of match2d; test_cli runs the real pickvision binary.
+pv_add_test(test_match2d SOURCES test_match.cpp test_sort2d.cpp test_cli.cpp DEPS pv_match2d)
+if(TARGET pickvision)
+  add_dependencies(test_match2d pickvision)
+endif()
