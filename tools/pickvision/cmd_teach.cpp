@@ -191,6 +191,36 @@ struct EvalOptions {
   bool json = false;
 };
 
+// Adds one labelled scene to the confusion matrix; returns the recognized parts no label
+// claims.
+int tally(const nlohmann::json& labels, const std::vector<PartResult>& parts,
+          const std::vector<std::string>& names, double tolPx, std::vector<std::vector<int>>& cm) {
+  const int nm = static_cast<int>(names.size());
+  std::vector<bool> used(parts.size(), false);
+  for (const auto& l : labels) {
+    const std::string model = l.value("model", "");
+    const double u = l.value("u", 0.0), v = l.value("v", 0.0);
+    int row = nm;
+    for (int i = 0; i < nm; ++i)
+      if (names[i] == model) row = i;
+    int col = nm, bestIdx = -1;
+    double bestD = tolPx;
+    for (size_t k = 0; k < parts.size(); ++k) {
+      const double d = std::hypot(parts[k].blob.centroid.x - u, parts[k].blob.centroid.y - v);
+      if (!used[k] && d <= bestD) { bestD = d; bestIdx = static_cast<int>(k); }
+    }
+    if (bestIdx >= 0) {
+      used[bestIdx] = true;
+      if (parts[bestIdx].model >= 0) col = parts[bestIdx].model;
+    }
+    ++cm[row][col];
+  }
+  int extra = 0;
+  for (size_t k = 0; k < parts.size(); ++k)
+    if (!used[k] && parts[k].model >= 0) ++extra;
+  return extra;
+}
+
 // Labelled images: NAME.png with NAME.json {"parts": [{"model": "crank", "u": .., "v": ..}]}
 // (u, v: the part's centre of gravity in the undistorted image; model "unknown" or "" for a
 // part that no model should claim).
@@ -219,27 +249,11 @@ int runEval(const EvalOptions& o) {
     totalMs += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (!parts) return report("sort-eval", parts.error(), 1);
     ++scenes;
-    std::vector<bool> used(parts->size(), false);
-    for (const auto& l : labels["parts"]) {
-      const std::string model = l.value("model", "");
-      const double u = l.value("u", 0.0), v = l.value("v", 0.0);
-      int row = nm;
-      for (int i = 0; i < nm; ++i)
-        if (names[i] == model) row = i;
-      int col = nm, bestIdx = -1;
-      double bestD = o.tolPx;
-      for (size_t k = 0; k < parts->size(); ++k) {
-        const double d = std::hypot((*parts)[k].blob.centroid.x - u, (*parts)[k].blob.centroid.y - v);
-        if (!used[k] && d <= bestD) { bestD = d; bestIdx = static_cast<int>(k); }
-      }
-      if (bestIdx >= 0) {
-        used[bestIdx] = true;
-        if ((*parts)[bestIdx].model >= 0) col = (*parts)[bestIdx].model;
-      }
-      ++cm[row][col];
+    try {
+      extra += tally(labels["parts"], *parts, names, o.tolPx, cm);
+    } catch (const nlohmann::json::exception&) {
+      return report("sort-eval", {Errc::kParse, lf + ": a part needs \"model\" (text), \"u\" and \"v\" (numbers)"}, 2);
     }
-    for (size_t k = 0; k < parts->size(); ++k)
-      if (!used[k] && (*parts)[k].model >= 0) ++extra;  // recognized where no part is labelled
   }
   int total = 0, correct = 0;
   for (int r = 0; r <= nm; ++r)
