@@ -51,6 +51,14 @@ struct Stats {
   }
 };
 
+// CPU time of the process so far (user + system), in ms: the wall time of a stage depends on
+// what else the machine runs, this does not.
+double processCpuMs() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return (ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) * 1e3 + (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e3;
+}
+
 struct Pair {
   int det = -1, truth = -1;
   double dxy = 0, drz = 0, dz = 0;
@@ -122,14 +130,16 @@ int runEval(const EvalArgs& a) {
     std::fprintf(stderr, "pickvision eval: no scene with truth.json in %s\n", a.dataset.c_str());
     return 2;
   }
-  Stats pos, ang, dz, tTotal, tRange, tExtract, tPosition;
+  Stats pos, ang, dz, tCpu, tTotal, tRange, tExtract, tPosition;
   int succeeded = 0, errors = 0, truthCount = 0, falseCount = 0, missedCount = 0;
   nlohmann::json failedScenes = nlohmann::json::array();
   for (const fs::path& dir : scenes) {
     const std::string name = dir.filename().string();
     auto bundle = loadSceneBundle(dir);
+    const double cpu0 = processCpuMs();
     Expected<SceneResult> r = bundle ? loaded->detector->detect(bundle->left, bundle->right, bundle->gray)
                                      : Expected<SceneResult>(std::unexpected(bundle.error()));
+    const double cpuMs = processCpuMs() - cpu0;
     if (!r) {
       ++errors;
       failedScenes.push_back({{"scene", name}, {"error", r.error().describe()}});
@@ -151,6 +161,7 @@ int runEval(const EvalArgs& a) {
     succeeded += ok;
     if (!ok) failedScenes.push_back({{"scene", name}, {"false", fa}, {"missed", mi}});
     tTotal.add(r->timing.totalMs);
+    tCpu.add(cpuMs);
     tRange.add(r->timing.rangeMs);
     tExtract.add(r->timing.extractMs);
     tPosition.add(r->timing.positionMs);
@@ -176,7 +187,8 @@ int runEval(const EvalArgs& a) {
                          {{"total", tTotal.json()},
                           {"range", tRange.json()},
                           {"extract", tExtract.json()},
-                          {"position", tPosition.json()}}},
+                          {"position", tPosition.json()},
+                          {"cpu", tCpu.json()}}},
                         {"peak_rss_mb", ru.ru_maxrss / 1024.0},
                         {"failed_scenes", failedScenes}};
     std::printf("%s\n", j.dump().c_str());
@@ -190,6 +202,8 @@ int runEval(const EvalArgs& a) {
     std::printf("z error mm:        mean %.3f  p99 %.3f  max %.3f\n", dz.mean(), dz.pct(0.99), dz.max());
     std::printf("time ms (mean/p99/max): total %.1f/%.1f/%.1f  range %.1f  extract %.1f  position %.1f\n", tTotal.mean(),
                 tTotal.pct(0.99), tTotal.max(), tRange.mean(), tExtract.mean(), tPosition.mean());
+    std::printf("CPU time of detect ms (user + system, all threads): mean %.1f  p99 %.1f  max %.1f\n", tCpu.mean(),
+                tCpu.pct(0.99), tCpu.max());
     std::printf("peak memory: %.1f MB\n", ru.ru_maxrss / 1024.0);
   }
   return errors ? 1 : 0;
