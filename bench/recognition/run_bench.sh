@@ -16,7 +16,6 @@ echo "== simulate $N scenes (seed $SEED)"
 "$PV" simulate --out "$tmp/ds" --scenes "$N" --seed "$SEED"
 echo "== pickvision eval (tolerance 5 mm, 1 deg, z 5 mm)"
 "$PV" eval --config "$tmp/ds/cell.yaml" "$tmp/ds" | tee "$tmp/eval.txt"
-"$PV" eval --config "$tmp/ds/cell.yaml" "$tmp/ds" --json --limit 0 > "$tmp/eval.json" 2>/dev/null || true
 echo "== single-scene detect: wall time and peak memory (getrusage ru_maxrss via /usr/bin/time if present)"
 if command -v /usr/bin/time > /dev/null; then
   /usr/bin/time -f "detect: %e s wall, max RSS %M kB" "$PV" detect --config "$tmp/ds/cell.yaml" "$tmp/ds/scene_0000" > /dev/null
