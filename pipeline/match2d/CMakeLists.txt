@@ -5,3 +5,5 @@ pv_add_library(pv_match2d
   DEPS pv_contour pv_calib pv_config pv_scene ${OpenCV_LIBS})
 # The inner correlation loops are reductions: let the compiler vectorize them.
 target_compile_options(pv_match2d PRIVATE -fopenmp-simd)
+# The sort2d job as daemon pipeline stages (pickvisiond links it; see sort2d_stages.h).
+pv_add_library(pv_sort2d_stages SOURCES sort2d_stages.cpp DEPS pv_match2d pv_runtime)

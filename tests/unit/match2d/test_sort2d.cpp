@@ -178,3 +178,37 @@ TEST(Sort2d, GraspOffsetAndRobotFrame) {
 
 }  // namespace
 }  // namespace pv::match2d
+
+#include "pipeline/match2d/sort2d_stages.h"
+
+namespace pv::match2d {
+namespace {
+
+TEST(Sort2d, DaemonStagesFillTheSlotFromTheGrayImage) {
+  const fs::path dir = freshDir("sort2d_stages");
+  teachAll(dir);
+  JobConfig jc;
+  jc.name = "sorting";
+  jc.mode = JobMode::kSort2d;
+  jc.sort2d = dir / "job.yaml";
+  auto stages = createSort2dStages(jc);
+  ASSERT_TRUE(stages) << stages.error().message;
+  EXPECT_EQ((*stages)->job(), "sorting");
+  SceneSlot slot;
+  const auto sc = test::makePartScene({"spacer", "unknown", "crank"}, 31);
+  slot.gray = sc.image;
+  ASSERT_TRUE((*stages)->range(slot));
+  ASSERT_TRUE((*stages)->extract(slot));
+  ASSERT_TRUE((*stages)->position(slot));
+  ASSERT_EQ(slot.objects.size(), 2u);
+  for (const Detection& d : slot.objects) EXPECT_TRUE(d.model == "spacer" || d.model == "crank");
+  jc.sort2d = dir / "missing.yaml";
+  auto bad = createSort2dStages(jc);
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, Errc::kJob);
+  jc.mode = JobMode::kDepalletize;
+  EXPECT_FALSE(createSort2dStages(jc));
+}
+
+}  // namespace
+}  // namespace pv::match2d
