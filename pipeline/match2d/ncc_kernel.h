@@ -22,6 +22,7 @@ struct NccProbe {
 // One image prepared for probing: float copy and integral images of I and I^2 (CV_64F).
 struct NccImage {
   cv::Mat f32, sum, sqsum;
+  cv::Point offset;  // where this image lies in the image it was cut from (0, 0 = whole)
 };
 
 // templ, mask: 8-bit of equal size (mask non-zero = pixel used). Reuses out's storage.

@@ -86,7 +86,7 @@ NccMatcher::Eval NccMatcher::evalAt(const NccImage& img, int level, cv::Size can
   makeProbe(t, m, probe);
   if (probe.count < 8) return out;
   const cv::Point2d cc((canvas.width - 1) / 2.0, (canvas.height - 1) / 2.0);
-  const cv::Point tl(cvRound(centre.x - cc.x), cvRound(centre.y - cc.y));
+  const cv::Point tl(cvRound(centre.x - cc.x) - img.offset.x, cvRound(centre.y - cc.y) - img.offset.y);
   cv::Rect win(tl.x - radius, tl.y - radius, 2 * radius + 1, 2 * radius + 1);
   win &= cv::Rect(0, 0, img.f32.cols - canvas.width + 1, img.f32.rows - canvas.height + 1);
   if (win.empty()) return out;
@@ -104,7 +104,7 @@ NccMatcher::Eval NccMatcher::evalAt(const NccImage& img, int level, cv::Size can
       sub.y += parabolaPeak(r.at<float>(loc.y - 1, loc.x), f0, r.at<float>(loc.y + 1, loc.x));
   }
   out.score = best;
-  out.pos = cv::Point2d(win.x, win.y) + sub + cc;
+  out.pos = cv::Point2d(win.x + img.offset.x, win.y + img.offset.y) + sub + cc;
   return out;
 }
 
@@ -150,13 +150,25 @@ std::vector<Match> NccMatcher::coarseCandidates(const cv::Mat& img, int level, c
   return suppressOverlaps(std::move(peaks), minDim, p);
 }
 
-Match NccMatcher::refine(const std::vector<NccImage>& pyr, int top, Match cand) const {
+// Only the neighbourhood of a candidate is prepared for the direct kernel on each level.
+void NccMatcher::prepareAround(const cv::Mat& gray, cv::Size canvas, cv::Point2d centre, NccImage& out) const {
+  constexpr int kMargin = 12;  // window radius plus the drift of the full-resolution refinement
+  const cv::Rect want(cvRound(centre.x) - canvas.width / 2 - kMargin, cvRound(centre.y) - canvas.height / 2 - kMargin,
+                      canvas.width + 2 * kMargin, canvas.height + 2 * kMargin);
+  const cv::Rect roi = want & cv::Rect(0, 0, gray.cols, gray.rows);
+  prepareNccImage(gray(roi), out);
+  out.offset = roi.tl();
+}
+
+Match NccMatcher::refine(const std::vector<cv::Mat>& pyr, int top, Match cand) const {
+  NccImage img;
   const bool scaleRange = params_.scaleMax > params_.scaleMin;
   auto clampScale = [&](double s) { return std::clamp(s, params_.scaleMin, params_.scaleMax); };
   cv::Point2d pos(cand.x, cand.y);
   for (int l = top - 1; l >= 0; --l) {
     pos *= 2.0;
-    const cv::Size canvas = rotationCanvas(templ_[l].size(), params_.scaleMax, pyr[l].f32.size());
+    const cv::Size canvas = rotationCanvas(templ_[l].size(), params_.scaleMax, pyr[l].size());
+    prepareAround(pyr[l], canvas, pos, img);
     const double step = std::min(angleStep_ * (1 << l), kMaxCoarseStep);
     const double sstep = scaleStep_ * (1 << l);
     Eval best;
@@ -164,17 +176,21 @@ Match NccMatcher::refine(const std::vector<NccImage>& pyr, int top, Match cand) 
     for (int k = -2; k <= 2; ++k)
       for (int ks = scaleRange ? -1 : 0; ks <= (scaleRange ? 1 : 0); ++ks) {
         const double a = cand.angle + k * step, s = clampScale(cand.scale + ks * sstep);
-        const Eval e = evalAt(pyr[l], l, canvas, a, s, pos, 2, false);
+        const Eval e = evalAt(img, l, canvas, a, s, pos, 2, false);
         if (e.score > best.score) { best = e; bestPose.angle = a; bestPose.scale = s; }
       }
-    if (best.score < -1) break;
+    if (best.score < -1) {  // the pose left the image on the way down
+      cand.score = -2;
+      return cand;
+    }
     cand = bestPose;
     pos = best.pos;
     cand.score = best.score;
   }
   // Full resolution: bracket halving in angle (and scale), then parabolas, then sub-pixel.
-  const cv::Size canvas = rotationCanvas(templ_[0].size(), params_.scaleMax, pyr[0].f32.size());
-  auto score = [&](double a, double s) { return evalAt(pyr[0], 0, canvas, a, s, pos, 2, false); };
+  const cv::Size canvas = rotationCanvas(templ_[0].size(), params_.scaleMax, pyr[0].size());
+  if (img.f32.empty()) prepareAround(pyr[0], canvas, pos, img);
+  auto score = [&](double a, double s) { return evalAt(img, 0, canvas, a, s, pos, 2, false); };
   Eval centreEval = score(cand.angle, cand.scale);
   double delta = angleStep_ / 2, fm = -2, fp = -2;
   for (int it = 0; it < 3; ++it, delta /= 2) {
@@ -194,7 +210,7 @@ Match NccMatcher::refine(const std::vector<NccImage>& pyr, int top, Match cand) 
     const double sp = score(cand.angle, clampScale(cand.scale + ds)).score;
     cand.scale = clampScale(cand.scale + ds * parabolaPeak(sm, centreEval.score, sp));
   }
-  const Eval fin = evalAt(pyr[0], 0, canvas, cand.angle, cand.scale, pos, 2, true);
+  const Eval fin = evalAt(img, 0, canvas, cand.angle, cand.scale, pos, 2, true);
   cand.x = fin.pos.x;
   cand.y = fin.pos.y;
   cand.score = std::max(fin.score, centreEval.score);
@@ -214,12 +230,9 @@ Expected<std::vector<Match>> NccMatcher::find(const cv::Mat& image) const {
   const double thr = top > 0 ? params_.minScore - kCoarseSlack : params_.minScore - 0.1;
   auto cands = coarseCandidates(pyr[top], top, canvas, angles, scales, thr,
                                 2 * params_.maxMatches + 4);
-  std::vector<NccImage> prepared(pyr.size());
-  if (!cands.empty())
-    for (size_t l = 0; l < pyr.size(); ++l) prepareNccImage(pyr[l], prepared[l]);
   std::vector<Match> out;
   for (Match& c : cands) {
-    Match r = refine(prepared, top, c);
+    Match r = refine(pyr, top, c);
     if (r.score >= params_.minScore) out.push_back(r);
   }
   return suppressOverlaps(std::move(out), std::min(templ_[0].cols, templ_[0].rows), params_);

@@ -52,7 +52,8 @@ class NccMatcher {
                                       const std::vector<double>& angles,
                                       const std::vector<double>& scales, double threshold,
                                       int maxCount) const;
-  Match refine(const std::vector<NccImage>& pyr, int top, Match cand) const;
+  Match refine(const std::vector<cv::Mat>& pyr, int top, Match cand) const;
+  void prepareAround(const cv::Mat& gray, cv::Size canvas, cv::Point2d centre, NccImage& out) const;
 
   std::vector<cv::Mat> templ_, mask_;  // template pyramid
   cv::Point2d centre_;                 // ((w-1)/2, (h-1)/2) at full resolution
