@@ -18,6 +18,7 @@
 #include "daemon/servers/plc_server.h"
 #include "daemon/servers/robot_server.h"
 #include "drivers/io/projector.h"
+#include "pipeline/match2d/sort2d_stages.h"
 #include "pipeline/runtime/pipeline.h"
 
 namespace pv {
@@ -44,7 +45,7 @@ Expected<Loaded> loadAll(const DaemonArgs& args) {
   Loaded l{std::move(*cell), std::move(*calib), {}};
   for (const auto& m : l.cell.models) l.jobs.models.push_back(m.name);
   for (const auto& job : l.cell.jobs) {
-    auto stages = createDepalletizeStages(l.cell, l.calib, job);
+    auto stages = job.mode == JobMode::kSort2d ? createSort2dStages(job) : createDepalletizeStages(l.cell, l.calib, job);
     if (!stages) return fail(stages.error().code, "job '" + job.name + "': " + stages.error().message);
     l.jobs.names.push_back(job.name);
     l.jobs.stages.push_back(std::move(*stages));

@@ -76,7 +76,7 @@ void LiveCell::shutdown(std::chrono::milliseconds wait) {
 // ---- trigger and results ---------------------------------------------------------------------
 
 Expected<std::uint64_t> LiveCell::trigger(const std::string& job) {
-  if (stopping_.load()) return fail(Errc::kState, "the daemon is stopping");
+  if (stopping_.load()) return fail(Errc::kShutdown, "the daemon is stopping");
   std::shared_ptr<SceneStages> stages;
   {
     std::lock_guard lock(jobsMutex_);
@@ -103,7 +103,7 @@ Expected<LiveCell::RecordPtr> LiveCell::awaitLatest(std::chrono::milliseconds ti
     if (Clock::now() >= deadline)
       return fail(Errc::kTimeout, "scene " + std::to_string(id) + " is still being computed");
     if (drained_.load())
-      return fail(Errc::kState, "the daemon is stopping; scene " + std::to_string(id) + " was not finished");
+      return fail(Errc::kShutdown, "the daemon is stopping; scene " + std::to_string(id) + " was not finished");
     results_.waitFor(id, deadline);
   }
 }

@@ -36,7 +36,7 @@ class LiveCell final : public CellService {
   // SIGHUP: the new configuration's jobs. The active job stays when it still exists.
   void replaceJobs(JobSet jobs, bool autoSnapshot);
   // SIGTERM: refuses new triggers, gives scenes in flight up to `wait` to finish, then wakes
-  // every waiting client (they get kState "the daemon is stopping").
+  // every waiting client (they get kShutdown "the daemon is stopping").
   void shutdown(std::chrono::milliseconds wait);
 
   Expected<std::uint64_t> trigger(const std::string& job) override;

@@ -47,15 +47,21 @@ Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, con
 Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray) {
   SceneResult result;
   const auto t0 = std::chrono::steady_clock::now();
-  auto t = t0;
   if (auto ok = range_.compute(left, right, rangeImage_); !ok) return std::unexpected(ok.error());
-  result.timing.rangeMs = msSince(t);
-  t = std::chrono::steady_clock::now();
-  if (auto ok = extract_.extract(rangeImage_, candidates_); !ok) return std::unexpected(ok.error());
+  result.timing.rangeMs = msSince(t0);
+  if (auto ok = recognize(rangeImage_, gray, result); !ok) return std::unexpected(ok.error());
+  result.timing.totalMs = msSince(t0);
+  return result;
+}
+
+Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray, SceneResult& result) {
+  result.objects.clear();
+  auto t = std::chrono::steady_clock::now();
+  if (auto ok = extract_.extract(range, candidates_); !ok) return ok;
   result.timing.extractMs = msSince(t);
   result.candidates = static_cast<int>(candidates_.size());
   t = std::chrono::steady_clock::now();
-  if (auto ok = position_.position(gray, candidates_, result.objects); !ok) return std::unexpected(ok.error());
+  if (auto ok = position_.position(gray, candidates_, result.objects); !ok) return ok;
   result.timing.positionMs = msSince(t);
   tried_ = candidates_;
   for (int round = 0; round < kResidualRounds && !result.objects.empty(); ++round) {
@@ -70,7 +76,7 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
       found_.push_back(c);
     }
     t = std::chrono::steady_clock::now();
-    if (auto ok = extract_.extractResidual(found_, candidates_); !ok) return std::unexpected(ok.error());
+    if (auto ok = extract_.extractResidual(found_, candidates_); !ok) return ok;
     result.timing.extractMs += msSince(t);
     // A candidate that repeats one already positioned in this scene would give the same answer.
     std::erase_if(candidates_, [&](const Candidate& c) {
@@ -85,13 +91,12 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
     result.candidates += static_cast<int>(candidates_.size());
     const size_t before = result.objects.size();
     t = std::chrono::steady_clock::now();
-    if (auto ok = position_.positionMore(gray, candidates_, result.objects); !ok) return std::unexpected(ok.error());
+    if (auto ok = position_.positionMore(gray, candidates_, result.objects); !ok) return ok;
     result.timing.positionMs += msSince(t);
     if (result.objects.size() <= before) break;
   }
   for (Detection& d : result.objects) d.modelIndex = cellIndex_[d.modelIndex];
-  result.timing.totalMs = msSince(t0);
-  return result;
+  return {};
 }
 
 Expected<LoadedCell> loadDetector(const std::filesystem::path& configFile) {

@@ -34,6 +34,18 @@ class Detector {
   // Detection::modelIndex is the index in CellConfig::models.
   Expected<SceneResult> detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray);
 
+  // The range stage alone, for a caller that runs it on a thread of its own (the daemon).
+  RangeStage& rangeStage() { return range_; }
+
+  // Everything after the range image: extraction, positioning and the residual rounds.
+  // Touches nothing rangeStage() uses, so the daemon runs the two on two threads for two
+  // different scenes. result.objects and result.candidates are replaced; the timings of
+  // extraction and positioning are set.
+  Expected<void> recognize(const RangeImage& range, const cv::Mat& gray, SceneResult& result);
+
+  // Every candidate of the last recognize(), residual rounds included.
+  const std::vector<Candidate>& lastCandidates() const { return tried_; }
+
   // Rounds of residual search after the first positioning (0 disables it).
   static constexpr int kResidualRounds = 3;
 

@@ -1,30 +1,31 @@
 #include "pipeline/runtime/stages.h"
 
-#include <algorithm>
-
-#include "pipeline/extract/extract.h"
-#include "pipeline/position/position.h"
-#include "pipeline/stereo/range.h"
+#include "pipeline/detector.h"
 
 namespace pv {
 namespace {
 
+// The Detector's recognition split over the pipeline's threads. The residual search after the
+// first positioning needs the extraction state of the same scene, so extraction, positioning
+// and the residual rounds all run on the positioning thread (Detector::recognize); the range
+// image is computed on the range thread. The results are those of `pickvision detect`.
 class DepalletizeStages final : public SceneStages {
  public:
-  DepalletizeStages(std::string job, RangeStage range, ExtractStage extract, PositionStage position)
-      : SceneStages(std::move(job)),
-        range_(std::move(range)),
-        extract_(std::move(extract)),
-        position_(std::move(position)) {}
+  DepalletizeStages(std::string job, std::unique_ptr<Detector> detector)
+      : SceneStages(std::move(job)), detector_(std::move(detector)) {}
 
-  Expected<void> range(SceneSlot& s) override { return range_.compute(s.left, s.right, s.range); }
-  Expected<void> extract(SceneSlot& s) override { return extract_.extract(s.range, s.candidates); }
-  Expected<void> position(SceneSlot& s) override { return position_.position(s.gray, s.candidates, s.objects); }
+  Expected<void> range(SceneSlot& s) override { return detector_->rangeStage().compute(s.left, s.right, s.range); }
+  Expected<void> extract(SceneSlot&) override { return {}; }
+  Expected<void> position(SceneSlot& s) override {
+    if (auto ok = detector_->recognize(s.range, s.gray, result_); !ok) return ok;
+    s.objects.assign(result_.objects.begin(), result_.objects.end());
+    s.candidates.assign(detector_->lastCandidates().begin(), detector_->lastCandidates().end());
+    return {};
+  }
 
  private:
-  RangeStage range_;
-  ExtractStage extract_;
-  PositionStage position_;
+  std::unique_ptr<Detector> detector_;
+  SceneResult result_;  // reused scene after scene
 };
 
 }  // namespace
@@ -32,19 +33,10 @@ class DepalletizeStages final : public SceneStages {
 Expected<std::shared_ptr<SceneStages>> createDepalletizeStages(const CellConfig& cell, const StereoCalibration& calib,
                                                                const JobConfig& job) {
   if (job.mode != JobMode::kDepalletize)
-    return fail(Errc::kJob, "job '" + job.name + "': only depalletize jobs run in the daemon yet");
-  std::vector<ModelConfig> models;
-  for (const auto& m : cell.models)
-    if (job.models.empty() || std::find(job.models.begin(), job.models.end(), m.name) != job.models.end())
-      models.push_back(m);
-  auto range = RangeStage::create(calib, cell.range);
-  if (!range) return std::unexpected(range.error());
-  auto extract = ExtractStage::create(calib, models, cell.extract);
-  if (!extract) return std::unexpected(extract.error());
-  auto position = PositionStage::create(calib, models, cell.position);
-  if (!position) return std::unexpected(position.error());
-  return std::shared_ptr<SceneStages>(
-      std::make_shared<DepalletizeStages>(job.name, std::move(*range), std::move(*extract), std::move(*position)));
+    return fail(Errc::kJob, "job '" + job.name + "' is not a depalletize job");
+  auto detector = Detector::create(cell, calib, job);
+  if (!detector) return std::unexpected(detector.error());
+  return std::shared_ptr<SceneStages>(std::make_shared<DepalletizeStages>(job.name, std::move(*detector)));
 }
 
 }  // namespace pv

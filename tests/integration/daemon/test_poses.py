@@ -1,9 +1,13 @@
 #!/usr/bin/python3
 """A robot triggers every simulated scene through pickvisiond (replay camera, projector on a
-pymodbus I/O module) and gets the poses of that scene: they match its truth.json better than
-any other scene's, the replay loop gives the same poses again, and the coil is switched on
-and off once per scene."""
+pymodbus I/O module) and gets the poses of that scene: exactly what `pickvision detect` finds
+on that scene's bundle (the daemon's threaded stages give the offline result, and never the
+poses of another scene), the replay loop gives the same poses again, and the coil is
+switched on and off once per scene. How well those poses fit truth.json is printed; the
+recognition's accuracy is measured by `pickvision eval` and bench/recognition."""
 import json
+import os
+import subprocess
 
 from pvtest import *
 
@@ -18,6 +22,21 @@ check(early.startswith("ERR,") and "NOT_TRIGGERED" in early, "GET before any TRI
 
 names = scenes()
 truths = [truth(s) for s in names]
+PICKVISION = os.environ.get("PV_PICKVISION", "pickvision")
+offline = []
+for name in names:
+    out = subprocess.run([PICKVISION, "detect", "--config", cfg, os.path.join(CELL_DIR, name)],
+                         capture_output=True, text=True, timeout=120)
+    line = json.loads(out.stdout.splitlines()[0])
+    check(line["ok"], f"pickvision detect {name}: {line}")
+    offline.append(line["objects"])
+
+
+def same_poses(a, b):
+    return len(a) == len(b) and all(
+        x["model"] == y["model"] and all(abs(x[k] - y[k]) < 0.01 for k in ("x", "y", "z", "rz")) for x, y in zip(a, b))
+
+
 results = []
 for rnd in range(2):
     for k, name in enumerate(names):
@@ -32,10 +51,10 @@ for rnd in range(2):
         for o in objs:
             print("  %-8s x %8.1f y %8.1f z %7.1f rz %6.1f score %.3f" % (o["model"], o["x"], o["y"], o["z"], o["rz"],
                                                                           o["score"]))
-        check(own >= 1, f"{name}: no detected pose lies on its truth")
-        for j, other in enumerate(truths):
-            if j != k:
-                check(own > matches(objs, other), f"{name}: the poses fit scene {names[j]} as well: scenes mixed?")
+        check(same_poses(objs, offline[k]), f"{name}: the daemon's poses differ from pickvision detect's")
+        for j, other in enumerate(offline):
+            if j != k and other:
+                check(not same_poses(objs, other), f"{name}: the poses are those of scene {names[j]}: scenes mixed?")
 
 n = len(names)
 for k in range(n):

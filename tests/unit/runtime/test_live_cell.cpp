@@ -173,7 +173,7 @@ TEST(LiveCell, ShutdownAnswersWaitingClientsWithAnError) {
   rig.cell->shutdown(20ms);  // the gate stays shut: the scene cannot finish in time
   waiter.join();
   ASSERT_FALSE(got);
-  EXPECT_EQ(got.error().code, Errc::kState) << got.error().message;
+  EXPECT_EQ(got.error().code, Errc::kShutdown) << got.error().message;
   EXPECT_FALSE(rig.cell->trigger(""));
 }
 
