@@ -122,6 +122,13 @@ struct FitResult {
   double rmsPx = 0;           // RMS residual of those points
 };
 
+// Signed distance (pixels) along the unit normal (nx, ny) from (qx, qy) to the edge of the
+// expected direction within params.searchPx (at most 16 px): of the gradient maxima nearly as
+// strong as the strongest, the one nearest (qx, qy), with a parabolic sub-pixel position; NaN
+// when there is none. The edge search of fitToEdges, for fits of other pose models.
+double findEdge(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, double nx, double ny,
+                const FitParams& params);
+
 // Point-to-edge fit: for every template point, the strongest gradient maximum along its
 // normal (bilinear samples, parabolic sub-pixel position, direction within 45 degrees) within
 // searchPx; then Gauss-Newton on (x, y, angle) with Huber weights. gx, gy: gradients as from

@@ -23,8 +23,8 @@ inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
   return true;
 }
 
-// Signed distance along (nx, ny) from (qx, qy) to the strongest edge of the expected
-// direction within the search range; NaN when there is none.
+}  // namespace
+
 double findEdge(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, double nx, double ny,
                 const FitParams& p) {
   const int n = std::clamp(static_cast<int>(std::lround(p.searchPx / kStepPx)), 1, kMaxSteps);
@@ -56,7 +56,6 @@ double findEdge(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, doub
   return (best - n + off) * kStepPx;
 }
 
-}  // namespace
 
 FitResult fitToEdges(const cv::Mat& gx, const cv::Mat& gy, std::span<const ContourPoint> tmpl, Pose2 start,
                      double scale, const FitParams& params) {

@@ -84,48 +84,6 @@ int scorePoseEarly(const cv::Mat& responses, int imageRows, std::span<const cont
   return s;
 }
 
-}  // namespace pv::match2d
-
-namespace pv::match2d {
-namespace {
-
-bool bilinear(const cv::Mat& m, double x, double y, double& v) {
-  if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return false;
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0) + x0;
-  const float* r1 = m.ptr<float>(y0 + 1) + x0;
-  v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-  return true;
-}
-
-// Signed distance along n to the strongest edge of the expected direction; NaN if none.
-double edgeAlongNormal(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, double nx, double ny,
-                       const contour::FitParams& p) {
-  constexpr double kStep = 0.5;
-  constexpr int kMax = 16;
-  const int n = std::clamp(static_cast<int>(std::lround(p.searchPx / kStep)), 1, kMax);
-  double prof[2 * kMax + 1] = {};
-  int best = -1;
-  for (int i = 0; i <= 2 * n; ++i) {
-    const double t = (i - n) * kStep;
-    double vx, vy;
-    if (!bilinear(gx, qx + t * nx, qy + t * ny, vx) || !bilinear(gy, qx + t * nx, qy + t * ny, vy)) continue;
-    double along = vx * nx + vy * ny;
-    if (p.ignorePolarity) along = std::abs(along);
-    if (along < p.minMagnitude || along < 0.7071 * std::hypot(vx, vy)) continue;
-    prof[i] = along;
-    if (best < 0 || along > prof[best]) best = i;
-  }
-  if (best < 0) return std::numeric_limits<double>::quiet_NaN();
-  double off = 0;
-  if (best > 0 && best < 2 * n && prof[best - 1] > 0 && prof[best + 1] > 0)
-    off = contour::parabolicPeak(prof[best - 1], prof[best], prof[best + 1]);
-  return (best - n + off) * kStep;
-}
-
-}  // namespace
-
 SimilarityFit fitSimilarity(const cv::Mat& gx, const cv::Mat& gy, std::span<const contour::ContourPoint> tmpl,
                             contour::Pose2 start, double scale, const contour::FitParams& params) {
   SimilarityFit res;
@@ -137,7 +95,7 @@ SimilarityFit fitSimilarity(const cv::Mat& gx, const cv::Mat& gy, std::span<cons
       const double ux = p.x * c - p.y * s, uy = p.x * s + p.y * c;  // rotated, unscaled
       const double ox = res.scale * ux, oy = res.scale * uy;
       const double nx = p.nx * c - p.ny * s, ny = p.nx * s + p.ny * c;
-      const double r = edgeAlongNormal(gx, gy, res.pose.x + ox, res.pose.y + oy, nx, ny, params);
+      const double r = contour::findEdge(gx, gy, res.pose.x + ox, res.pose.y + oy, nx, ny, params);
       if (std::isfinite(r)) fn(r, cv::Vec4d(nx, ny, nx * -oy + ny * ox, nx * ux + ny * uy));
     }
   };

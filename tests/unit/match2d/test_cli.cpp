@@ -42,7 +42,9 @@ class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     if (!fs::exists(kCli)) GTEST_SKIP() << "pickvision not built";
-    dir_ = fs::path(PV_BINARY_DIR) / "test_tmp" / "match2d_cli";
+    // One directory per test: CTest runs the tests of this binary as parallel processes.
+    dir_ = fs::path(PV_BINARY_DIR) / "test_tmp" /
+           ("match2d_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
