@@ -114,14 +114,19 @@ void LiveCell::fixModelIndex(Detection& d) const {
     if (jobs_.models[i] == d.model) d.modelIndex = static_cast<int>(i);
 }
 
-Expected<NextObject> LiveCell::next(std::chrono::milliseconds timeout) {
+Expected<LiveCell::RecordPtr> LiveCell::awaitSucceeded(std::chrono::milliseconds timeout) {
   auto rec = awaitLatest(timeout);
+  if (rec && !(*rec)->ok) {
+    noteError((*rec)->error);
+    return std::unexpected((*rec)->error);
+  }
+  return rec;
+}
+
+Expected<NextObject> LiveCell::next(std::chrono::milliseconds timeout) {
+  auto rec = awaitSucceeded(timeout);
   if (!rec) return std::unexpected(rec.error());
   const SceneRecord& r = **rec;
-  if (!r.ok) {
-    noteError(r.error);
-    return std::unexpected(r.error);
-  }
   NextObject out;
   out.sceneId = r.sceneId;
   out.ageMs = msSince(r.captured);
@@ -136,13 +141,9 @@ Expected<NextObject> LiveCell::next(std::chrono::milliseconds timeout) {
 }
 
 Expected<SceneObjects> LiveCell::allObjects(std::chrono::milliseconds timeout) {
-  auto rec = awaitLatest(timeout);
+  auto rec = awaitSucceeded(timeout);
   if (!rec) return std::unexpected(rec.error());
   const SceneRecord& r = **rec;
-  if (!r.ok) {
-    noteError(r.error);
-    return std::unexpected(r.error);
-  }
   SceneObjects out{r.sceneId, r.objects};
   for (auto& d : out.objects) fixModelIndex(d);
   return out;

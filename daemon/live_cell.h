@@ -56,6 +56,8 @@ class LiveCell final : public CellService {
  private:
   using RecordPtr = std::shared_ptr<const SceneRecord>;
   Expected<RecordPtr> awaitLatest(std::chrono::milliseconds timeout) const;
+  // awaitLatest, and the scene's own error (noted as the last error) when it failed.
+  Expected<RecordPtr> awaitSucceeded(std::chrono::milliseconds timeout);
   void noteError(const Error& e) const;
   void fixModelIndex(Detection& d) const;
   void onFailedScene(const SceneSlot& slot);

@@ -195,6 +195,15 @@ int runStereo(const StereoArgs& a) {
   return rc;
 }
 
+// View rejection and distortion model, shared by `calibrate stereo` and `calibrate camera`.
+void addViewOptions(CLI::App& cmd, StereoCalibOptions& options) {
+  cmd.add_option("--min-views", options.minViews, "never reject below this many views")->capture_default_str();
+  cmd.add_option("--max-view-rms", options.rejection.maxViewRms, "px: a view above this is rejected")
+      ->capture_default_str();
+  cmd.add_flag("--rational", options.rationalModel, "8-coefficient rational distortion model");
+  cmd.add_flag("--fix-k3", options.fixK3, "keep the k3 distortion coefficient at 0");
+}
+
 void registerStereo(CLI::App& parent, int& rc) {
   auto a = std::make_shared<StereoArgs>();
   auto* cmd = parent.add_subcommand("stereo", "stereo calibration from chessboard image pairs");
@@ -206,11 +215,7 @@ void registerStereo(CLI::App& parent, int& rc) {
   cmd->add_option("--camera-to-robot", a->cameraToRobot,
                   "take camera_to_robot from this file (default: keep the one of an existing --out, else identity)");
   cmd->add_flag("--json", a->json, "machine-readable report on stdout");
-  cmd->add_option("--min-views", a->options.minViews, "never reject below this many views")->capture_default_str();
-  cmd->add_option("--max-view-rms", a->options.rejection.maxViewRms, "px: a view above this is rejected")
-      ->capture_default_str();
-  cmd->add_flag("--rational", a->options.rationalModel, "8-coefficient rational distortion model");
-  cmd->add_flag("--fix-k3", a->options.fixK3, "keep the k3 distortion coefficient at 0");
+  addViewOptions(*cmd, a->options);
   cmd->add_option("--max-rms", a->maxRms, "exit 1 when the RMS reprojection error is above this (px)");
   cmd->add_option("--max-epipolar", a->maxEpipolar, "exit 1 when the mean epipolar error is above this (px)");
   cmd->callback([a, &rc] { rc = runStereo(*a); });
@@ -267,11 +272,7 @@ void registerCamera(CLI::App& parent, int& rc) {
   cmd->add_option("--images", a->images, "glob of the images (quote it)")->required();
   cmd->add_option("--out", a->out, "intrinsics file to write (image_width, image_height, K, D)")->required();
   cmd->add_flag("--json", a->json, "machine-readable report on stdout");
-  cmd->add_option("--min-views", a->options.minViews, "never reject below this many views")->capture_default_str();
-  cmd->add_option("--max-view-rms", a->options.rejection.maxViewRms, "px: a view above this is rejected")
-      ->capture_default_str();
-  cmd->add_flag("--rational", a->options.rationalModel, "8-coefficient rational distortion model");
-  cmd->add_flag("--fix-k3", a->options.fixK3, "keep the k3 distortion coefficient at 0");
+  addViewOptions(*cmd, a->options);
   cmd->callback([a, &rc] { rc = runCamera(*a); });
 }
 
