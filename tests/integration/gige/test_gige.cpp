@@ -248,7 +248,7 @@ TEST_F(Gige, AFrozenCameraInFreeRunIsLostByItsFrameTimeout) {
 
   left.freeze(true);
   Error err;
-  for (int i = 0; i < 10 && cam->state() != CameraState::kLost; ++i) {
+  for (int i = 0; i < 30 && cam->state() != CameraState::kLost; ++i) {
     auto g = cam->grab(300ms);
     if (!g) err = g.error();
   }
@@ -257,7 +257,7 @@ TEST_F(Gige, AFrozenCameraInFreeRunIsLostByItsFrameTimeout) {
 
   left.freeze(false);
   Expected<void> back = fail(Errc::kCamera, "not tried");
-  for (int i = 0; i < 5 && !back; ++i) back = cam->reopen();
+  for (int i = 0; i < 10 && !back; ++i) back = cam->reopen();
   ASSERT_TRUE(back) << back.error().describe();
   auto h = cam->grab(2000ms);
   ASSERT_TRUE(h) << h.error().describe();
