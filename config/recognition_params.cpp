@@ -15,6 +15,7 @@ ExtractParams parseExtractParams(const MapReader& m) {
   p.cellMm = m.number("cell_mm", p.cellMm, 1.0, 100.0);
   p.passes = m.integer("passes", p.passes, 1, 50);
   p.maxCandidates = m.integer("max_candidates", p.maxCandidates, 1, 10000);
+  p.minLayerZMm = m.number("min_layer_z_mm", p.minLayerZMm, -1e6, 1e6);
   m.finish();
   return p;
 }

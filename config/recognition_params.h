@@ -14,6 +14,9 @@ struct ExtractParams {
   double cellMm = 10;            // cell of the orthographic height map
   int passes = 4;                // greedy passes over the unexplained part of the layer
   int maxCandidates = 64;
+  // Lowest height a top layer can have (robot frame): below it lie only the pallet and the
+  // floor, and the scene is empty. The default accepts any height.
+  double minLayerZMm = -1e6;
 };
 
 enum class EdgePolarity { kAny, kBrightFace, kDarkFace };

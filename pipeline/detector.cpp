@@ -10,6 +10,10 @@ namespace pv {
 namespace {
 
 constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
+constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a layer
+constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
+constexpr double kRepeatShare = 0.3;      // a proposal this close (share of the face's width) ...
+constexpr double kRepeatDeg = 20;         // ... and this similar in angle repeats a known face
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -17,10 +21,37 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<int> cellIndex)
+bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces) const {
+  const ModelConfig& m = models_[c.modelIndex];
+  for (const Candidate& f : faces)
+    if (f.modelIndex == c.modelIndex &&
+        std::hypot(f.x - c.x, f.y - c.y) < kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]) &&
+        angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < kRepeatDeg)
+      return true;
+  return false;
+}
+
+// The face of a detection: the grasp offset taken off again.
+Candidate Detector::faceOf(const Detection& d) const {
+  const ModelConfig& m = models_[d.modelIndex];
+  Candidate c;
+  c.modelIndex = d.modelIndex;
+  c.rz = d.rz - m.graspRzDeg;
+  const double t = deg2rad(c.rz), cs = std::cos(t), sn = std::sin(t);
+  const cv::Vec3d& g = m.graspOffsetMm;
+  c.x = d.x - (g[0] * cs - g[1] * sn);
+  c.y = d.y - (g[0] * sn + g[1] * cs);
+  c.z = d.z - g[2];
+  c.layerZ = c.z;
+  return c;
+}
+
+Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
+                   std::vector<int> cellIndex)
     : range_(std::move(range)),
       extract_(std::move(extract)),
       position_(std::move(position)),
+      models_(std::move(models)),
       cellIndex_(std::move(cellIndex)) {}
 
 Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, const StereoCalibration& calib,
@@ -41,7 +72,7 @@ Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, con
   auto position = PositionStage::create(calib, models, cell.position);
   if (!position) return std::unexpected(position.error());
   return std::unique_ptr<Detector>(
-      new Detector(std::move(*range), std::move(*extract), std::move(*position), std::move(index)));
+      new Detector(std::move(*range), std::move(*extract), std::move(*position), std::move(models), std::move(index)));
 }
 
 Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray) {
@@ -66,15 +97,7 @@ Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray,
   tried_ = candidates_;
   for (int round = 0; round < kResidualRounds && !result.objects.empty(); ++round) {
     found_.clear();
-    for (const Detection& d : result.objects) {
-      Candidate c;
-      c.modelIndex = d.modelIndex;
-      c.x = d.x;
-      c.y = d.y;
-      c.z = d.z;
-      c.rz = d.rz;
-      found_.push_back(c);
-    }
+    for (const Detection& d : result.objects) found_.push_back(faceOf(d));
     t = std::chrono::steady_clock::now();
     if (auto ok = extract_.extractResidual(found_, candidates_); !ok) return ok;
     result.timing.extractMs += msSince(t);
@@ -95,7 +118,59 @@ Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray,
     result.timing.positionMs += msSince(t);
     if (result.objects.size() <= before) break;
   }
+  if (auto ok = growFromNeighbours(gray, result); !ok) return ok;
   for (Detection& d : result.objects) d.modelIndex = cellIndex_[d.modelIndex];
+  return {};
+}
+
+// Proposes the faces that would lie next to each confirmed one (on each side, in both
+// orientations, flush with either end or centred) where the layer mask has room for them.
+void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out) {
+  out.clear();
+  const extract::GridSpec& grid = extract_.grid();
+  const cv::Mat& mask = extract_.layerMask();
+  if (mask.empty()) return;
+  found_.clear();
+  for (const Detection& d : objects) found_.push_back(faceOf(d));
+  for (const Candidate& f : found_) {
+    const ModelConfig& m = models_[f.modelIndex];
+    const double a = m.sizeMm[0] / 2, b = m.sizeMm[1] / 2;
+    const double t = deg2rad(f.rz), c = std::cos(t), s = std::sin(t);
+    for (int turn = 0; turn < 2; ++turn) {
+      const double p = turn ? b : a, q = turn ? a : b;  // neighbour's half sizes along the face's x, y
+      for (int side = 0; side < 4; ++side) {
+        const bool alongX = side % 2 == 0;
+        const double sign = side < 2 ? 1.0 : -1.0;
+        const double reach = alongX ? a + kNeighbourGapMm + p : b + kNeighbourGapMm + q;
+        const double slack = alongX ? b - q : a - p;  // room to slide along the side
+        for (double slide : {-slack, 0.0, slack}) {
+          const double lx = alongX ? sign * reach : slide, ly = alongX ? slide : sign * reach;
+          Candidate n = f;
+          n.x = f.x + lx * c - ly * s;
+          n.y = f.y + lx * s + ly * c;
+          n.rz = wrapAngleDeg(f.rz + (turn ? 90.0 : 0.0), m.symmetryDeg());
+          const cv::Point2d at = grid.toCell(n.x, n.y);
+          if (extract::insideFraction(mask, at.x, at.y, n.rz, m.sizeMm[0] / grid.cellMm, m.sizeMm[1] / grid.cellMm) <
+              kNeighbourInside)
+            continue;
+          if (repeats(n, found_) || repeats(n, tried_) || repeats(n, out)) continue;
+          out.push_back(n);
+        }
+      }
+    }
+  }
+}
+
+Expected<void> Detector::growFromNeighbours(const cv::Mat& gray, SceneResult& result) {
+  for (int round = 0; round < kGrowRounds && !result.objects.empty(); ++round) {
+    proposeNeighbours(result.objects, candidates_);
+    if (candidates_.empty()) break;
+    tried_.insert(tried_.end(), candidates_.begin(), candidates_.end());
+    result.candidates += static_cast<int>(candidates_.size());
+    const auto t = std::chrono::steady_clock::now();
+    if (auto ok = position_.positionMore(gray, candidates_, result.objects); !ok) return ok;
+    result.timing.positionMs += msSince(t);
+  }
   return {};
 }
 

@@ -48,12 +48,20 @@ class Detector {
 
   // Rounds of residual search after the first positioning (0 disables it).
   static constexpr int kResidualRounds = 3;
+  // Rounds of neighbour proposals after them (0 disables them).
+  static constexpr int kGrowRounds = 3;
 
  private:
-  Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<int> cellIndex);
+  Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
+           std::vector<int> cellIndex);
+  Candidate faceOf(const Detection& d) const;
+  bool repeats(const Candidate& c, const std::vector<Candidate>& faces) const;
+  void proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out);
+  Expected<void> growFromNeighbours(const cv::Mat& gray, SceneResult& result);
   RangeStage range_;
   ExtractStage extract_;
   PositionStage position_;
+  std::vector<ModelConfig> models_;  // the stages' models
   std::vector<int> cellIndex_;  // stage model index -> CellConfig::models index
   RangeImage rangeImage_;
   std::vector<Candidate> candidates_, found_, tried_;

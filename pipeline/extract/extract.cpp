@@ -64,9 +64,10 @@ Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, 
     configuredCell_ = grid_.cellMm;
   }
   extract::splatHeights(robotPoints, grid_, height_);
+  extract::splatMeanHeights(robotPoints, grid_, meanHeight_, count_);
   extract::fillHoles(height_, 2, 3, scratch_);
   const auto layer = extract::findTopLayer(height_, kHistBinMm, kLayerWindowMm, minSupportCells_, hist_);
-  if (!layer) {
+  if (!layer || layer->z < params_.minLayerZMm) {
     layerMaskOut_ = cv::Mat::zeros(height_.size(), CV_8U);
     return {};
   }
@@ -171,7 +172,7 @@ void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
   }
 }
 
-// Median height of the cells of the inner part of a face (NaN-free cells only).
+// Median of the mean heights of the cells of the inner part of a face (cells with points only).
 double ExtractStage::faceHeight(double c, double r, double angleDeg, double w, double h) const {
   const double a = deg2rad(angleDeg), cs = std::cos(a), sn = std::sin(a);
   samples_.clear();
@@ -180,8 +181,8 @@ double ExtractStage::faceHeight(double c, double r, double angleDeg, double w, d
     for (int i = 0; i < nx; ++i) {
       const double x = (i + 0.5) * w / nx - w / 2, y = (j + 0.5) * h / ny - h / 2;
       const int cc = static_cast<int>(std::lround(c + x * cs - y * sn)), rr = static_cast<int>(std::lround(r + x * sn + y * cs));
-      if (cc < 0 || rr < 0 || cc >= height_.cols || rr >= height_.rows) continue;
-      const float z = height_.at<float>(rr, cc);
+      if (cc < 0 || rr < 0 || cc >= meanHeight_.cols || rr >= meanHeight_.rows) continue;
+      const float z = meanHeight_.at<float>(rr, cc);
       if (std::isfinite(z) && std::abs(z - *layerZ_) <= params_.layerToleranceMm) samples_.push_back(z);
     }
   if (samples_.empty()) return *layerZ_;

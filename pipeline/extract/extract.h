@@ -76,7 +76,7 @@ class ExtractStage {
   int minSupportCells_ = 1;
   extract::GridSpec grid_;
   std::optional<double> layerZ_;
-  cv::Mat robot_, height_, scratch_, mask_, layerMaskOut_;
+  cv::Mat robot_, height_, meanHeight_, count_, scratch_, mask_, layerMaskOut_;
   std::vector<int> hist_;
   std::vector<extract::Hypothesis> hyps_;
   std::vector<std::array<cv::Point2f, 4>> taken_;

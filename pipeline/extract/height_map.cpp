@@ -65,6 +65,29 @@ void splatHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& height) {
   }
 }
 
+void splatMeanHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& mean, cv::Mat& count) {
+  mean.create(g.rows, g.cols, CV_32F);
+  mean.setTo(0);
+  count.create(g.rows, g.cols, CV_32S);
+  count.setTo(0);
+  for (int r = 0; r < robot.rows; ++r) {
+    const cv::Vec3f* p = robot.ptr<cv::Vec3f>(r);
+    for (int c = 0; c < robot.cols; ++c) {
+      if (!std::isfinite(p[c][2])) continue;
+      const int gc = static_cast<int>(std::floor((p[c][0] - g.x0) / g.cellMm));
+      const int gr = static_cast<int>(std::floor((p[c][1] - g.y0) / g.cellMm));
+      if (gc < 0 || gr < 0 || gc >= g.cols || gr >= g.rows) continue;
+      mean.at<float>(gr, gc) += p[c][2];
+      ++count.at<int>(gr, gc);
+    }
+  }
+  for (int r = 0; r < g.rows; ++r) {
+    float* m = mean.ptr<float>(r);
+    const int* n = count.ptr<int>(r);
+    for (int c = 0; c < g.cols; ++c) m[c] = n[c] ? m[c] / n[c] : std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
 void fillHoles(cv::Mat& height, int passes, int minNeighbours, cv::Mat& scratch) {
   for (int pass = 0; pass < passes; ++pass) {
     height.copyTo(scratch);

@@ -31,6 +31,11 @@ GridSpec makeGrid(cv::Point2d lo, cv::Point2d hi, double cellMm, double marginMm
 // height (CV_32F, grid size): the highest z of the points falling in each cell; NaN if none.
 void splatHeights(const cv::Mat& robot, const GridSpec& grid, cv::Mat& height);
 
+// mean (CV_32F, grid size): the mean z of the points falling in each cell, NaN if none; count
+// (CV_32S) is scratch. The highest z of a few noisy points lies above the surface by about
+// the noise: heights are measured on this map, the layer is found on the other.
+void splatMeanHeights(const cv::Mat& robot, const GridSpec& grid, cv::Mat& mean, cv::Mat& count);
+
 // Fills empty cells that have at least `minNeighbours` non-empty 8-neighbours with the median of
 // those, `passes` times (closes the gaps between the samples of a coarse range image).
 void fillHoles(cv::Mat& height, int passes, int minNeighbours, cv::Mat& scratch);

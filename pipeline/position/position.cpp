@@ -21,6 +21,7 @@ constexpr int kMapStep = 8;             // lattice of exact projections in the v
 constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (box jitter) ...
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
+constexpr double kMinSideSupport = 0.5;  // share of every side that must be edge
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
@@ -212,6 +213,17 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   fp.fitSize = true;  // boxes vary in size by about 1 %: fit the sides, not the nominal outline
   fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
   fp.searchPx = 3;
+  // The sides measured as pairs first: the fit then only refines edges already chosen.
+  position::CaliperParams cp;
+  cp.minMagnitude = fp.minMagnitude;
+  cp.ignorePolarity = fp.ignorePolarity;
+  cp.brightFace = params_.polarity != EdgePolarity::kDarkFace;
+  const position::CaliperResult sides =
+      position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, profile_, hits_, peaks_);
+  // Every side of a true face is an edge along most of its length.
+  if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport) return false;
+  pose = sides.pose;
+  if (sides.measured[0] && sides.measured[1]) fp.searchPx = 1.5;
   const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
   // The fit refines; it may not wander off what S found.
   if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&

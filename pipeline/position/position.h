@@ -10,6 +10,7 @@
 // contour to the edges (contour::fitToEdges), x/y corrected along the viewing ray to the
 // candidate's own measured height.
 
+#include <array>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -20,6 +21,7 @@
 #include "config/recognition_params.h"
 #include "pipeline/contour/contour.h"
 #include "pipeline/extract/extract.h"
+#include "pipeline/position/sides.h"
 #include "pipeline/position/top_view.h"
 #include "pipeline/scene.h"
 
@@ -74,7 +76,8 @@ class PositionStage {
   std::vector<Detection> found_, result_, best_, perModel_;
   std::vector<const Candidate*> order_, group_;
   std::vector<int> hist_;
-  std::vector<double> angleBest_;
+  std::vector<double> angleBest_, profile_, hits_;
+  std::array<position::SidePeaks, 4> peaks_;
   std::vector<cv::Point> angleAt_;
   double edgeThreshold_ = 0;
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;

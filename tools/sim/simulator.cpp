@@ -166,6 +166,10 @@ std::string CellSimulator::cellYaml(const std::string& calibrationFile) const {
     s += "  - name: " + m.name + "\n    type: box\n";
     s += "    size_mm: [" + num(m.sizeMm[0]) + ", " + num(m.sizeMm[1]) + ", " + num(m.sizeMm[2]) + "]\n";
   }
+  double lowest = 1e300;
+  for (const auto& m : state_->models) lowest = std::min(lowest, m.sizeMm[2]);
+  s += "# Below half the lowest box on the pallet deck there is no layer: an empty pallet.\n";
+  s += "extract:\n  min_layer_z_mm: " + num(kPalletHeightMm + 0.5 * lowest) + "\n";
   s += "# Floor to the highest possible stack, at the default range width.\n";
   s += "range:\n  width: " + std::to_string(r.width) + "\n";
   s += "  min_disparity: " + std::to_string(r.minDisparity) + "\n";

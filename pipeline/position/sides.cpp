@@ -1,0 +1,153 @@
+#include "pipeline/position/sides.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pv::position {
+namespace {
+
+inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
+  if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = m.ptr<float>(y0) + x0;
+  const float* r1 = m.ptr<float>(y0 + 1) + x0;
+  v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+  return true;
+}
+
+constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
+
+// Side k of the rectangle in the image: its centre, outward normal o, direction t along it,
+// expected gradient direction e and the usable length between the corners.
+struct SideGeometry {
+  double cx, cy, ox, oy, tx, ty, ex, ey, usable;
+  int samples;
+  SideGeometry(const contour::Pose2& pose, double w, double h, int side, const CaliperParams& p) {
+    const double a = pose.angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
+    ox = kOutX[side] * c - kOutY[side] * s;
+    oy = kOutX[side] * s + kOutY[side] * c;
+    tx = -oy;
+    ty = ox;
+    const double half = side % 2 == 0 ? w / 2 : h / 2, length = side % 2 == 0 ? h : w;
+    cx = pose.x + half * ox;
+    cy = pose.y + half * oy;
+    // The gradient points towards the brighter side: inward for a bright face.
+    ex = p.brightFace ? -ox : ox;
+    ey = p.brightFace ? -oy : oy;
+    usable = length * (1 - 2 * p.cornerShare);
+    samples = std::max(2, static_cast<int>(usable / p.spacingPx));
+  }
+  double along(int j) const { return -usable / 2 + (j + 0.5) * usable / samples; }
+  // Gradient across the side at (along, offset); 0 where it is weak or turned away.
+  double edge(const cv::Mat& gx, const cv::Mat& gy, double along, double t, const CaliperParams& p) const {
+    const double x = cx + along * tx + t * ox, y = cy + along * ty + t * oy;
+    double vx, vy;
+    if (!bilinear(gx, x, y, vx) || !bilinear(gy, x, y, vy)) return 0;
+    double g = vx * ex + vy * ey;
+    if (p.ignorePolarity) g = std::abs(g);
+    if (g < p.minMagnitude || g * g < 0.5 * (vx * vx + vy * vy)) return 0;
+    return g;
+  }
+};
+
+}  // namespace
+
+void sideProfile(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h, int side,
+                 const CaliperParams& p, std::vector<double>& profile, std::vector<double>& hits) {
+  const int n = std::max(1, static_cast<int>(std::lround(p.rangePx / p.stepPx)));
+  profile.assign(2 * n + 1, 0.0);
+  hits.assign(2 * n + 1, 0.0);
+  const SideGeometry g(pose, w, h, side, p);
+  for (int j = 0; j < g.samples; ++j) {
+    const double along = g.along(j);
+    for (int i = 0; i <= 2 * n; ++i) {
+      const double e = g.edge(gx, gy, along, (i - n) * p.stepPx, p);
+      profile[i] += e;
+      hits[i] += e > 0 ? 1.0 : 0.0;
+    }
+  }
+  for (double& v : profile) v /= g.samples;
+  for (double& v : hits) v /= g.samples;
+}
+
+double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h, int side,
+                   double offset, const CaliperParams& p) {
+  const SideGeometry g(pose, w, h, side, p);
+  int hits = 0;
+  for (int j = 0; j < g.samples; ++j) {
+    const double along = g.along(j);
+    for (double t = -1.0; t <= 1.0 + 1e-9; t += p.stepPx)
+      if (g.edge(gx, gy, along, offset + t, p) > 0) {
+        ++hits;
+        break;
+      }
+  }
+  return static_cast<double>(hits) / g.samples;
+}
+
+void profilePeaks(const std::vector<double>& profile, const std::vector<double>& hits, const CaliperParams& p,
+                  SidePeaks& out) {
+  out.offsets.clear();
+  out.strengths.clear();
+  const int last = static_cast<int>(profile.size()) - 1, n = last / 2;
+  // Only maxima inside the range are peaks: a profile still rising at its end is an edge
+  // beyond the range. A plateau counts once, at its first sample.
+  for (int i = 1; i < last; ++i) {
+    if (!(profile[i] > 0 && profile[i] > profile[i - 1] && profile[i] >= profile[i + 1]) || hits[i] < p.minHits)
+      continue;
+    // The parabola through samples 1 px apart: between the pixels the bilinear profile is
+    // piecewise linear, and a finer spacing biases the vertex by up to a quarter pixel.
+    const int k = std::max(1, static_cast<int>(std::lround(1.0 / p.stepPx)));
+    const double off = i - k >= 0 && i + k <= last && profile[i] >= profile[i - k] && profile[i] >= profile[i + k]
+                           ? k * contour::parabolicPeak(profile[i - k], profile[i], profile[i + k])
+                           : contour::parabolicPeak(profile[i - 1], profile[i], profile[i + 1]);
+    out.offsets.push_back((i - n + off) * p.stepPx);
+    out.strengths.push_back(profile[i]);
+  }
+}
+
+CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
+                               const CaliperParams& p, std::vector<double>& profile,
+                               std::vector<double>& hits, std::array<SidePeaks, 4>& peaks) {
+  for (int k = 0; k < 4; ++k) {
+    sideProfile(gx, gy, pose, w, h, k, p, profile, hits);
+    profilePeaks(profile, hits, p, peaks[k]);
+  }
+  CaliperResult r;
+  r.pose = pose;
+  r.width = w;
+  r.height = h;
+  const double a = pose.angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  for (int axis = 0; axis < 2; ++axis) {
+    const SidePeaks &pa = peaks[axis], &pb = peaks[axis + 2];
+    const double nominal = axis == 0 ? w : h;
+    const double tol = p.sizeTolerance * nominal + 1.0;
+    // The innermost plausible pair: lowest sum of ranks, then the strongest.
+    int bi = -1, bj = -1;
+    for (size_t i = 0; i < pa.offsets.size(); ++i)
+      for (size_t j = 0; j < pb.offsets.size(); ++j) {
+        if (std::abs(pa.offsets[i] + pb.offsets[j]) > tol) continue;
+        const bool better = bi < 0 || i + j < static_cast<size_t>(bi + bj) ||
+                            (i + j == static_cast<size_t>(bi + bj) &&
+                             pa.strengths[i] + pb.strengths[j] > pa.strengths[bi] + pb.strengths[bj]);
+        if (better) {
+          bi = static_cast<int>(i);
+          bj = static_cast<int>(j);
+        }
+      }
+    if (bi < 0) continue;
+    const double da = pa.offsets[bi], db = pb.offsets[bj];
+    const double shift = (da - db) / 2;  // along side `axis`'s outward normal
+    const double lox = kOutX[axis], loy = kOutY[axis];
+    r.pose.x += shift * (lox * c - loy * s);
+    r.pose.y += shift * (lox * s + loy * c);
+    (axis == 0 ? r.width : r.height) = nominal + da + db;
+    r.measured[axis] = true;
+  }
+  // Support along the measured lines, in the frame of the measured face.
+  for (int k = 0; k < 4; ++k) r.support[k] = sideSupport(gx, gy, r.pose, r.width, r.height, k, 0.0, p);
+  return r;
+}
+
+}  // namespace pv::position

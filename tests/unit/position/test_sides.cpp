@@ -1,0 +1,147 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "pipeline/position/sides.h"
+
+namespace pv::position {
+namespace {
+
+// A supersampled image: background 60, an axis-aligned face of 150 with edges at sub-pixel
+// positions, optionally a bright 3 px line parallel to its right side `gap` px outside it
+// (the lower layer seen through a gap between two boxes).
+struct Scene {
+  double x0 = 100.3, x1 = 300.7, y0 = 80.6, y1 = 220.2;
+  double gap = 0;
+};
+
+cv::Mat render(const Scene& s, cv::Size size = {420, 320}) {
+  const int ss = 8;
+  cv::Mat img(size, CV_32F, cv::Scalar(0));
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      double sum = 0;
+      for (int j = 0; j < ss; ++j)
+        for (int i = 0; i < ss; ++i) {
+          const double u = x - 0.5 + (i + 0.5) / ss, v = y - 0.5 + (j + 0.5) / ss;
+          double val = 60;
+          if (u >= s.x0 && u < s.x1 && v >= s.y0 && v < s.y1) val = 150;
+          if (s.gap > 0 && u >= s.x1 + s.gap && u < s.x1 + s.gap + 3 && v >= s.y0 - 20 && v < s.y1 + 20) val = 230;
+          sum += val;
+        }
+      img.at<float>(y, x) = static_cast<float>(sum / (ss * ss));
+    }
+  cv::Mat out;
+  img.convertTo(out, CV_8U);
+  return out;
+}
+
+void gradients(const cv::Mat& img, cv::Mat& gx, cv::Mat& gy) {
+  cv::Mat codes;
+  contour::computeEdgeCodes(img, 10.0f, true, gx, gy, codes);
+}
+
+TEST(Caliper, ProfilePeakLiesOnTheSubPixelEdge) {
+  const Scene s;
+  cv::Mat gx, gy;
+  gradients(render(s), gx, gy);
+  const double w = s.x1 - s.x0, h = s.y1 - s.y0;
+  const contour::Pose2 truth{(s.x0 + s.x1) / 2, (s.y0 + s.y1) / 2, 0};
+  CaliperParams p;
+  std::vector<double> profile, hits;
+  SidePeaks peaks;
+  // Predicted 2.2 px to the left: the right side's edge lies 2.2 px outside, the left one 2.2 px inside.
+  const contour::Pose2 off{truth.x - 2.2, truth.y, 0};
+  sideProfile(gx, gy, off, w, h, 0, p, profile, hits);
+  profilePeaks(profile, hits, p, peaks);
+  ASSERT_EQ(peaks.offsets.size(), 1u);
+  EXPECT_NEAR(peaks.offsets[0], 2.2, 0.15);
+  sideProfile(gx, gy, off, w, h, 2, p, profile, hits);
+  profilePeaks(profile, hits, p, peaks);
+  ASSERT_EQ(peaks.offsets.size(), 1u);
+  EXPECT_NEAR(peaks.offsets[0], -2.2, 0.15);
+}
+
+TEST(Caliper, MeasuresTheFaceNotTheBrighterLineBesideIt) {
+  Scene s;
+  s.gap = 4;
+  cv::Mat gx, gy;
+  gradients(render(s), gx, gy);
+  const double w = s.x1 - s.x0, h = s.y1 - s.y0;
+  const contour::Pose2 truth{(s.x0 + s.x1) / 2, (s.y0 + s.y1) / 2, 0};
+  CaliperParams p;
+  std::vector<double> profile, hits;
+  std::array<SidePeaks, 4> peaks;
+  // Predicted between the face's right edge and the line: both are within reach of side 0,
+  // and the line's outer flank (its bright side towards the face) is the stronger edge.
+  const CaliperResult r = measureRectangle(gx, gy, {truth.x + 2.5, truth.y - 1.5, 0}, w, h, p, profile, hits, peaks);
+  ASSERT_GE(peaks[0].offsets.size(), 1u);
+  EXPECT_TRUE(r.measured[0] && r.measured[1]);
+  EXPECT_NEAR(r.pose.x, truth.x, 0.2);
+  EXPECT_NEAR(r.pose.y, truth.y, 0.2);
+  EXPECT_NEAR(r.width, w, 0.4);
+  EXPECT_NEAR(r.height, h, 0.4);
+  for (double v : r.support) EXPECT_GT(v, 0.9);
+}
+
+TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
+  // The face of ProfilePeak... turned by 30 degrees about its centre.
+  const double w = 180.4, h = 120.6, a = 30.0;
+  cv::Mat img(360, 420, CV_8U, cv::Scalar(60));
+  const cv::RotatedRect rect({210.0f, 180.0f}, {static_cast<float>(w), static_cast<float>(h)}, static_cast<float>(a));
+  cv::Point2f c[4];
+  rect.points(c);
+  cv::Mat big(img.rows * 8, img.cols * 8, CV_8U, cv::Scalar(60));
+  std::vector<cv::Point> poly;
+  for (const auto& q : c) poly.emplace_back(cvRound((q.x + 0.5) * 8 - 0.5), cvRound((q.y + 0.5) * 8 - 0.5));
+  cv::fillConvexPoly(big, poly, cv::Scalar(150));
+  cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
+  cv::Mat gx, gy;
+  gradients(img, gx, gy);
+  CaliperParams p;
+  std::vector<double> profile, hits;
+  std::array<SidePeaks, 4> peaks;
+  const CaliperResult r = measureRectangle(gx, gy, {212.0, 178.5, a}, w, h, p, profile, hits, peaks);
+  EXPECT_TRUE(r.measured[0] && r.measured[1]);
+  EXPECT_NEAR(r.pose.x, 210.0, 0.25);
+  EXPECT_NEAR(r.pose.y, 180.0, 0.25);
+}
+
+TEST(Caliper, PartOfABiggerFaceHasASideWithoutSupport) {
+  const Scene s;  // 200 px wide face; the hypothesis is its left 120 px
+  cv::Mat gx, gy;
+  gradients(render(s), gx, gy);
+  const double w = 120, h = s.y1 - s.y0;
+  CaliperParams p;
+  std::vector<double> profile, hits;
+  std::array<SidePeaks, 4> peaks;
+  const CaliperResult r = measureRectangle(gx, gy, {s.x0 + w / 2, (s.y0 + s.y1) / 2, 0}, w, h, p, profile, hits, peaks);
+  EXPECT_FALSE(r.measured[0]);  // no pair of edges 120 px apart along x
+  EXPECT_TRUE(r.measured[1]);
+  EXPECT_LT(r.support[0], 0.05);  // its right side crosses the face
+  EXPECT_GT(r.support[2], 0.9);
+}
+
+TEST(Caliper, EdgeOfThePolarityNotExpectedIsIgnored) {
+  const Scene s;
+  cv::Mat gx, gy;
+  gradients(render(s), gx, gy);
+  const double w = s.x1 - s.x0, h = s.y1 - s.y0;
+  CaliperParams p;
+  p.brightFace = false;  // expects a face darker than its surroundings
+  std::vector<double> profile, hits;
+  SidePeaks peaks;
+  sideProfile(gx, gy, {(s.x0 + s.x1) / 2, (s.y0 + s.y1) / 2, 0}, w, h, 0, p, profile, hits);
+  profilePeaks(profile, hits, p, peaks);
+  EXPECT_TRUE(peaks.offsets.empty());
+  p.ignorePolarity = true;
+  sideProfile(gx, gy, {(s.x0 + s.x1) / 2, (s.y0 + s.y1) / 2, 0}, w, h, 0, p, profile, hits);
+  profilePeaks(profile, hits, p, peaks);
+  ASSERT_EQ(peaks.offsets.size(), 1u);
+  EXPECT_NEAR(peaks.offsets[0], 0.0, 0.15);
+}
+
+}  // namespace
+}  // namespace pv::position
