@@ -13,6 +13,7 @@ constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
 constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a layer
 constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
 constexpr double kRepeatShare = 0.3;      // a proposal this close (share of the face's width) ...
+constexpr double kProposalOverlap = 0.2;  // share of a proposal that may overlap found faces
 constexpr double kRepeatDeg = 20;         // ... and this similar in angle repeats a known face
 
 double msSince(std::chrono::steady_clock::time_point t0) {
@@ -28,6 +29,20 @@ bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces) 
         std::hypot(f.x - c.x, f.y - c.y) < kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]) &&
         angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < kRepeatDeg)
       return true;
+  return false;
+}
+
+// Whether a proposed face overlaps a confirmed one (found_) by more than kProposalOverlap:
+// confirmed faces have every side on an edge, a face across them cannot be true.
+bool Detector::overlapsFound(const Candidate& c) const {
+  const ModelConfig& m = models_[c.modelIndex];
+  cv::Point2f a[4], b[4];
+  extract::rectangleCorners(c.x, c.y, c.rz, m.sizeMm[0], m.sizeMm[1], a);
+  for (const Candidate& f : found_) {
+    const ModelConfig& mf = models_[f.modelIndex];
+    extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
+    if (extract::overlapArea(a, b) > kProposalOverlap * m.sizeMm[0] * m.sizeMm[1]) return true;
+  }
   return false;
 }
 
@@ -153,7 +168,7 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
           if (extract::insideFraction(mask, at.x, at.y, n.rz, m.sizeMm[0] / grid.cellMm, m.sizeMm[1] / grid.cellMm) <
               kNeighbourInside)
             continue;
-          if (repeats(n, found_) || repeats(n, tried_) || repeats(n, out)) continue;
+          if (repeats(n, found_) || repeats(n, tried_) || repeats(n, out) || overlapsFound(n)) continue;
           out.push_back(n);
         }
       }

@@ -56,6 +56,7 @@ class Detector {
            std::vector<int> cellIndex);
   Candidate faceOf(const Detection& d) const;
   bool repeats(const Candidate& c, const std::vector<Candidate>& faces) const;
+  bool overlapsFound(const Candidate& c) const;
   void proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out);
   Expected<void> growFromNeighbours(const cv::Mat& gray, SceneResult& result);
   RangeStage range_;

@@ -85,6 +85,7 @@ Expected<void> PositionStage::prepareGray(const cv::Mat& gray) {
 Expected<void> PositionStage::position(const cv::Mat& gray, const std::vector<Candidate>& candidates,
                                        std::vector<Detection>& out) {
   out.clear();
+  viewValid_ = false;  // a new scene
   return positionMore(gray, candidates, out);
 }
 
@@ -121,7 +122,15 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
     hi[1] = std::max(hi[1], c->y + r);
     zsum += c->z;
   }
-  top_.z = zsum / group.size();
+  const double z = zsum / group.size();
+  // The later rounds of a scene search next to faces already found, on the same layer: the
+  // view of the first round serves them when it covers them. (It is not made larger to
+  // cover more: the edge threshold follows the view's content, and more floor raises it.)
+  if (viewValid_ && std::abs(z - top_.z) <= kSameLayerMm / 2 && lo[0] >= top_.x0 && lo[1] >= top_.y0 &&
+      hi[0] <= top_.x0 + top_.size.width * top_.pxMm && hi[1] <= top_.y0 + top_.size.height * top_.pxMm)
+    return;
+  viewValid_ = true;
+  top_.z = z;
   const double distance = std::max(100.0, cam_.centreInRobot.z - top_.z);
   top_.pxMm = params_.pixelMm > 0 ? params_.pixelMm : std::max(0.2, distance / cam_.K(0, 0));
   top_.x0 = lo[0];

@@ -80,6 +80,7 @@ class PositionStage {
   std::array<position::SidePeaks, 4> peaks_;
   std::vector<cv::Point> angleAt_;
   double edgeThreshold_ = 0;
+  bool viewValid_ = false;  // top_ and its images belong to the scene being positioned
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
   cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, map_;
 };
