@@ -14,6 +14,7 @@ constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a laye
 constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
 constexpr double kRepeatShare = 0.3;      // a proposal this close (share of the face's width) ...
 constexpr double kProposalOverlap = 0.2;  // share of a proposal that may overlap found faces
+constexpr double kTriedRadiusMm = 10;     // a proposal this close to a tried candidate repeats it
 constexpr double kRepeatDeg = 20;         // ... and this similar in angle repeats a known face
 
 double msSince(std::chrono::steady_clock::time_point t0) {
@@ -22,11 +23,10 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces) const {
+bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm) const {
   const ModelConfig& m = models_[c.modelIndex];
   for (const Candidate& f : faces)
-    if (f.modelIndex == c.modelIndex &&
-        std::hypot(f.x - c.x, f.y - c.y) < kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]) &&
+    if (f.modelIndex == c.modelIndex && std::hypot(f.x - c.x, f.y - c.y) < radiusMm &&
         angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < kRepeatDeg)
       return true;
   return false;
@@ -168,7 +168,12 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
           if (extract::insideFraction(mask, at.x, at.y, n.rz, m.sizeMm[0] / grid.cellMm, m.sizeMm[1] / grid.cellMm) <
               kNeighbourInside)
             continue;
-          if (repeats(n, found_) || repeats(n, tried_) || repeats(n, out) || overlapsFound(n)) continue;
+          // A candidate tried before settles a proposal only if the proposal lies well inside
+          // its search window; a found face or another proposal settles a wider circle.
+          const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
+          if (repeats(n, found_, wide) || repeats(n, out, wide) || repeats(n, tried_, kTriedRadiusMm) ||
+              overlapsFound(n))
+            continue;
           out.push_back(n);
         }
       }

@@ -55,7 +55,7 @@ class Detector {
   Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
            std::vector<int> cellIndex);
   Candidate faceOf(const Detection& d) const;
-  bool repeats(const Candidate& c, const std::vector<Candidate>& faces) const;
+  bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm) const;
   bool overlapsFound(const Candidate& c) const;
   void proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out);
   Expected<void> growFromNeighbours(const cv::Mat& gray, SceneResult& result);
