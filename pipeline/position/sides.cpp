@@ -127,7 +127,8 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
     int bi = -1, bj = -1;
     for (size_t i = 0; i < pa.offsets.size(); ++i)
       for (size_t j = 0; j < pb.offsets.size(); ++j) {
-        if (std::abs(pa.offsets[i] + pb.offsets[j]) > tol) continue;
+        const double change = pa.offsets[i] + pb.offsets[j];
+        if (change > tol || change < -tol - p.shrinkPx) continue;
         const bool better = bi < 0 || i + j < static_cast<size_t>(bi + bj) ||
                             (i + j == static_cast<size_t>(bi + bj) &&
                              pa.strengths[i] + pb.strengths[j] > pa.strengths[bi] + pb.strengths[bj]);

@@ -29,7 +29,9 @@ struct CaliperParams {
   bool ignorePolarity = false;
   bool brightFace = true;     // the face is brighter than its surroundings
   double minHits = 0.4;       // a peak counts if this share of the side's samples is edge there
-  double sizeTolerance = 0.02;  // measured size within nominal * (1 +- this) + 1 px
+  double sizeTolerance = 0.02;  // measured size within nominal * (1 +- this) + 1 px ...
+  double shrinkPx = 3;        // ... and this much smaller still: the edge of a bevelled or
+                              // rounded face lies inside the face
 };
 
 // Side k of the rectangle: 0 = +x, 1 = +y, 2 = -x, 3 = -y in its own frame (x along width).
