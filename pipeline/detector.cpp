@@ -13,7 +13,8 @@ constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
 constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a layer
 constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
 constexpr double kRepeatShare = 0.3;      // a proposal this close (share of the face's width) ...
-constexpr double kProposalOverlap = 0.2;  // share of a proposal that may overlap found faces
+constexpr double kProposalOverlap = 0.2;  // share of a proposal that may overlap found faces ...
+constexpr double kSolidScore = 0.95;      // ... of at least this positioning score
 constexpr double kTriedRadiusMm = 10;     // a proposal this close to a tried candidate repeats it
 constexpr double kRepeatDeg = 20;         // ... and this similar in angle repeats a known face
 
@@ -32,13 +33,15 @@ bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, 
   return false;
 }
 
-// Whether a proposed face overlaps a confirmed one (found_) by more than kProposalOverlap:
-// confirmed faces have every side on an edge, a face across them cannot be true.
+// Whether a proposed face overlaps a confirmed one (found_) of a high score by more than
+// kProposalOverlap. A face of a lower score may itself be false (its sides on the seams of
+// two boxes), and the proposals across it are what replaces it.
 bool Detector::overlapsFound(const Candidate& c) const {
   const ModelConfig& m = models_[c.modelIndex];
   cv::Point2f a[4], b[4];
   extract::rectangleCorners(c.x, c.y, c.rz, m.sizeMm[0], m.sizeMm[1], a);
   for (const Candidate& f : found_) {
+    if (f.score < kSolidScore) continue;
     const ModelConfig& mf = models_[f.modelIndex];
     extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
     if (extract::overlapArea(a, b) > kProposalOverlap * m.sizeMm[0] * m.sizeMm[1]) return true;
@@ -58,15 +61,17 @@ Candidate Detector::faceOf(const Detection& d) const {
   c.y = d.y - (g[0] * sn + g[1] * cs);
   c.z = d.z - g[2];
   c.layerZ = c.z;
+  c.score = d.score;
   return c;
 }
 
 Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
-                   std::vector<int> cellIndex)
+                   bool oneModelPerLayer, std::vector<int> cellIndex)
     : range_(std::move(range)),
       extract_(std::move(extract)),
       position_(std::move(position)),
       models_(std::move(models)),
+      oneModelPerLayer_(oneModelPerLayer),
       cellIndex_(std::move(cellIndex)) {}
 
 Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, const StereoCalibration& calib,
@@ -87,7 +92,8 @@ Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, con
   auto position = PositionStage::create(calib, models, cell.position);
   if (!position) return std::unexpected(position.error());
   return std::unique_ptr<Detector>(
-      new Detector(std::move(*range), std::move(*extract), std::move(*position), std::move(models), std::move(index)));
+      new Detector(std::move(*range), std::move(*extract), std::move(*position), std::move(models),
+                   cell.position.oneModelPerLayer, std::move(index)));
 }
 
 Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray) {
@@ -114,7 +120,7 @@ Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray,
     found_.clear();
     for (const Detection& d : result.objects) found_.push_back(faceOf(d));
     t = std::chrono::steady_clock::now();
-    if (auto ok = extract_.extractResidual(found_, candidates_); !ok) return ok;
+    if (auto ok = extract_.extractResidual(found_, candidates_, oneModelPerLayer_); !ok) return ok;
     result.timing.extractMs += msSince(t);
     // A candidate that repeats one already positioned in this scene would give the same answer.
     std::erase_if(candidates_, [&](const Candidate& c) {

@@ -53,7 +53,7 @@ class Detector {
 
  private:
   Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
-           std::vector<int> cellIndex);
+           bool oneModelPerLayer, std::vector<int> cellIndex);
   Candidate faceOf(const Detection& d) const;
   bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm) const;
   bool overlapsFound(const Candidate& c) const;
@@ -63,6 +63,7 @@ class Detector {
   ExtractStage extract_;
   PositionStage position_;
   std::vector<ModelConfig> models_;  // the stages' models
+  bool oneModelPerLayer_ = true;
   std::vector<int> cellIndex_;  // stage model index -> CellConfig::models index
   RangeImage rangeImage_;
   std::vector<Candidate> candidates_, found_, tried_;

@@ -90,7 +90,8 @@ void ExtractStage::faceCorners(const Candidate& c, double grow, std::array<cv::P
                             m.sizeMm[1] / grid_.cellMm * c.sizeScale + grow, out.data());
 }
 
-Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out) {
+Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out,
+                                             bool foundModelsOnly) {
   out.clear();
   if (!layerZ_) return layerMaskOut_.empty() ? fail(Errc::kState, "extractResidual before extract") : Expected<void>{};
   layerMaskOut_.copyTo(mask_);
@@ -106,7 +107,13 @@ Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found
     cv::fillConvexPoly(mask_, poly.data(), 4, cv::Scalar(0));
   }
   cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  enabled_.assign(models_.size(), !foundModelsOnly || found.empty());
+  for (const Candidate& f : found)
+    if (f.modelIndex >= 0 && f.modelIndex < static_cast<int>(models_.size())) enabled_[f.modelIndex] = true;
+  search_.setEnabled(enabled_);
   resolveLayer(out);
+  enabled_.assign(models_.size(), true);
+  search_.setEnabled(enabled_);
   return {};
 }
 

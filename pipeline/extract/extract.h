@@ -53,8 +53,10 @@ class ExtractStage {
   // After extract() or extractFromRobotPoints(): candidates for the part of the same layer
   // that the faces of `found` (poses of confirmed objects, modelIndex as in out) leave
   // unexplained. Resolves blobs of touching boxes whose inner boxes have no boundary of their
-  // own until their neighbours are known. Errors: Errc::kState before any extraction.
-  Expected<void> extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out);
+  // own until their neighbours are known. With foundModelsOnly, only the models of `found`
+  // are searched (a layer holds one model). Errors: Errc::kState before any extraction.
+  Expected<void> extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out,
+                                 bool foundModelsOnly = false);
 
   // What the last call saw, for tests, overlays and statistics.
   const extract::GridSpec& grid() const { return grid_; }
@@ -78,6 +80,7 @@ class ExtractStage {
   std::optional<double> layerZ_;
   cv::Mat robot_, height_, meanHeight_, count_, scratch_, mask_, layerMaskOut_;
   std::vector<int> hist_;
+  std::vector<bool> enabled_;
   std::vector<extract::Hypothesis> hyps_;
   std::vector<std::array<cv::Point2f, 4>> taken_;
   mutable std::vector<float> samples_;

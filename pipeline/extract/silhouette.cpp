@@ -78,6 +78,10 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
   for (size_t m = 0; m < models_.size(); ++m) {
     const int n = std::max(1, static_cast<int>(std::lround(models_[m].periodDeg / coarseStep_)));
     angleCount[m] = n;
+    if (!enabled_.empty() && !enabled_[m]) {
+      code += n;
+      continue;
+    }
     const double k = static_cast<double>(outlines_[m].points.size());
     for (int i = 0; i < n; ++i, ++code) {
       contour::placeTemplate(outlines_[m].points, i * models_[m].periodDeg / n, 1.0, placed_);

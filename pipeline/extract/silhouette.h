@@ -50,6 +50,9 @@ class SilhouetteSearch {
   // local maximum refined over the sizes, the fine angle step and +-1 cell. Not sorted.
   void search(const cv::Mat& mask, double minBoundary, double minInside, std::vector<Hypothesis>& out);
 
+  // Restricts search() to the models whose entry is true (empty: all models).
+  void setEnabled(const std::vector<bool>& enabled) { enabled_ = enabled; }
+
  private:
   struct Outline {
     std::vector<contour::ContourPoint> points;
@@ -57,6 +60,7 @@ class SilhouetteSearch {
   std::vector<SilhouetteModel> models_;
   std::vector<Outline> outlines_;  // per model, nominal size
   std::vector<double> scales_{1.0};
+  std::vector<bool> enabled_;
   double coarseStep_ = 4, fineStep_ = 2;
   contour::MatchRule rule_{1, false};
   // Scratch, reused between scenes.
