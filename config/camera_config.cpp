@@ -42,8 +42,15 @@ CameraConfig parseCamera(const MapReader& m) {
 
 CameraPairConfig parseCameraPair(const MapReader& m) {
   CameraPairConfig p;
+  if (!m.has("left"))
+    m.error("left", "is required (a single-camera cell lists only 'left'; a stereo cell 'left' and 'right')");
   p.left = parseCamera(m.map("left"));
-  p.right = parseCamera(m.map("right"));
+  if (m.has("right")) {
+    p.right = parseCamera(m.map("right"));
+  } else {
+    m.allow("right");
+    p.single = true;
+  }
   p.pairToleranceUs = m.integer("pair_tolerance_us", p.pairToleranceUs, 0, 10000000);
   m.finish();
   return p;

@@ -1,6 +1,7 @@
 #pragma once
-// `cameras:` of the cell config: the stereo pair the daemon grabs from. docs/cameras.md lists
-// every key, its default and which back-end it applies to.
+// `cameras:` of the cell config: the stereo pair the daemon grabs from, or the one camera of a
+// 2-D sorting cell (only `left:`). docs/cameras.md lists every key, its default and which
+// back-end it applies to; docs/configuration.md the single-camera cell.
 
 #include <string>
 
@@ -31,11 +32,13 @@ struct CameraConfig {
 };
 
 struct CameraPairConfig {
-  CameraConfig left, right;
+  CameraConfig left, right;    // right: unset (driver empty) on a single-camera cell
+  bool single = false;         // only `left:` is given: one camera, sort2d jobs only
   int pairToleranceUs = 5000;  // frames of one trigger must be this close in time
 };
 
 CameraConfig parseCamera(const MapReader& m);
+// `left:` is required; without `right:` the cell has a single camera (single = true).
 CameraPairConfig parseCameraPair(const MapReader& m);
 
 }  // namespace pv

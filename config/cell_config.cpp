@@ -19,6 +19,12 @@ const JobConfig* CellConfig::findJob(const std::string& name) const {
   return nullptr;
 }
 
+bool CellConfig::needsStereo() const {
+  for (const auto& j : jobs)
+    if (j.mode != JobMode::kSort2d) return true;
+  return false;
+}
+
 namespace {
 
 JobConfig parseJob(const MapReader& m, const CellConfig& cell) {
@@ -33,22 +39,40 @@ JobConfig parseJob(const MapReader& m, const CellConfig& cell) {
     if (!cell.findModel(name)) m.error("models", "names model '" + name + "', which is not in 'models'");
   if (j.mode == JobMode::kSort2d) j.sort2d = m.path("sort2d");
   else m.allow("sort2d");
+  if (j.mode == JobMode::kDepalletize && cell.cameras && cell.cameras->single)
+    m.error("mode", "of job '" + j.name + "' is depalletize, which needs a stereo pair, but 'cameras' has no " +
+                        "'right' camera: a single-camera cell runs sort2d jobs only");
   m.finish();
   return j;
+}
+
+// A cell that may need no stereo calibration, judged from the raw YAML (validated later):
+// every job is sort2d, or `cameras:` lists one camera (its depalletize jobs are refused
+// then, naming the job). Read first so that a stereo cell's missing calibration is reported
+// before anything else, as it always was.
+bool mayOmitCalibration(const YAML::Node& root) {
+  const YAML::Node cams = root["cameras"];
+  if (cams && cams.IsMap() && cams["left"] && !cams["right"]) return true;
+  const YAML::Node jobs = root["jobs"];
+  if (!jobs || !jobs.IsSequence() || jobs.size() == 0) return false;
+  for (const auto& j : jobs)
+    if (!j.IsMap() || !j["mode"] || !j["mode"].IsScalar() || j["mode"].Scalar() != "sort2d") return false;
+  return true;
 }
 
 CellConfig parseTop(const YAML::Node& root, const std::filesystem::path& file) {
   MapReader top(root, "", file.string());
   CellConfig cell;
   cell.file = file;
-  cell.calibrationPath = top.path("calibration");
+  // A cell of sort2d jobs only needs no stereo calibration and no box models.
+  if (mayOmitCalibration(root)) cell.calibrationPath = top.optionalPath("calibration").value_or(std::filesystem::path());
+  else cell.calibrationPath = top.path("calibration");
   std::set<std::string> names;
   for (const auto& m : top.maps("models")) {
     cell.models.push_back(parseModel(m));
     if (!names.insert(cell.models.back().name).second)
       m.error("name", "repeats model '" + cell.models.back().name + "'");
   }
-  if (cell.models.empty()) top.error("models", "must list at least one model");
   if (top.has("cameras")) cell.cameras = parseCameraPair(top.map("cameras"));
   else top.allow("cameras");
   if (top.has("projector")) cell.projector = parseProjector(top.map("projector"));
@@ -63,7 +87,16 @@ CellConfig parseTop(const YAML::Node& root, const std::filesystem::path& file) {
     if (!jobNames.insert(cell.jobs.back().name).second)
       m.error("name", "repeats job '" + cell.jobs.back().name + "'");
   }
-  if (cell.jobs.empty()) cell.jobs.push_back(JobConfig{"default", JobMode::kDepalletize, {}, {}});
+  if (cell.jobs.empty()) {
+    if (cell.cameras && cell.cameras->single)
+      top.error("cameras", "has no 'right' camera, but without 'jobs' the cell runs the depalletize job 'default', "
+                           "which needs a stereo pair: a single-camera cell lists its sort2d jobs under 'jobs'");
+    cell.jobs.push_back(JobConfig{"default", JobMode::kDepalletize, {}, {}});
+  }
+  if (cell.needsStereo()) {
+    if (cell.calibrationPath.empty()) top.error("calibration", "is required (only a cell of sort2d jobs may omit it)");
+    if (cell.models.empty()) top.error("models", "must list at least one model");
+  }
   top.finish();
   return cell;
 }

@@ -30,9 +30,9 @@ struct JobConfig {
 
 struct CellConfig {
   std::filesystem::path file;             // the config file itself
-  std::filesystem::path calibrationPath;  // resolved against the config's directory
-  std::vector<ModelConfig> models;
-  std::optional<CameraPairConfig> cameras;
+  std::filesystem::path calibrationPath;  // resolved; empty only when every job is sort2d
+  std::vector<ModelConfig> models;        // may be empty only when every job is sort2d
+  std::optional<CameraPairConfig> cameras;  // single: every job is sort2d (checked at load)
   ProjectorConfig projector;
   RangeParams range;
   ExtractParams extract;
@@ -42,6 +42,9 @@ struct CellConfig {
 
   const ModelConfig* findModel(const std::string& name) const;
   const JobConfig* findJob(const std::string& name) const;
+  // True when a job needs the stereo pair and the projector (a depalletize job); a cell
+  // whose jobs are all sort2d runs on one camera (the left one) with the projector off.
+  bool needsStereo() const;
 };
 
 Expected<CellConfig> loadCellConfig(const std::filesystem::path& path);

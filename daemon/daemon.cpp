@@ -40,18 +40,43 @@ Expected<Loaded> loadAll(const DaemonArgs& args) {
   if (args.tcpPort) cell->daemon.tcpPort = *args.tcpPort;
   if (args.modbusPort) cell->daemon.modbusPort = *args.modbusPort;
   if (args.httpPort) cell->daemon.httpPort = *args.httpPort;
-  auto calib = loadCalibration(cell->calibrationPath);
-  if (!calib) return std::unexpected(calib.error());
-  Loaded l{std::move(*cell), std::move(*calib), {}};
+  // A cell of sort2d jobs only may have no stereo calibration (config/cell_config.h).
+  StereoCalibration calibration;
+  if (!cell->calibrationPath.empty()) {
+    auto calib = loadCalibration(cell->calibrationPath);
+    if (!calib) return std::unexpected(calib.error());
+    calibration = std::move(*calib);
+  }
+  Loaded l{std::move(*cell), std::move(calibration), {}};
   for (const auto& m : l.cell.models) l.jobs.models.push_back(m.name);
   for (const auto& job : l.cell.jobs) {
     auto stages = job.mode == JobMode::kSort2d ? createSort2dStages(job) : createDepalletizeStages(l.cell, l.calib, job);
     if (!stages) return fail(stages.error().code, "job '" + job.name + "': " + stages.error().message);
     l.jobs.names.push_back(job.name);
     l.jobs.stages.push_back(std::move(*stages));
+    l.jobs.modes.push_back(job.mode);
   }
   return l;
 }
+
+// The daemon has a right camera, or every job of `l` runs on the left one alone. Needed
+// beyond the config's own check when the cameras come from --replay, and on reload (the
+// cameras of the running daemon change only with a restart).
+Expected<void> checkCameraCount(const Loaded& l, bool haveRight) {
+  if (haveRight) return {};
+  for (const auto& job : l.cell.jobs)
+    if (job.mode != JobMode::kSort2d)
+      return fail(Errc::kConfig, l.cell.file.string() + ": job '" + job.name +
+                                     "': 'mode' is depalletize, which needs a stereo pair, but the daemon runs a "
+                                     "single camera (a single-camera cell runs sort2d jobs only; its cameras change "
+                                     "only with a restart)");
+  return {};
+}
+
+struct CameraConfigs {
+  CameraConfig left;
+  std::optional<CameraConfig> right;  // none: a single-camera cell
+};
 
 fs::path snapshotDir(const DaemonConfig& d) {
   if (!d.snapshotDir.empty()) return d.snapshotDir;
@@ -67,16 +92,20 @@ fs::path snapshotDir(const DaemonConfig& d) {
   return fs::temp_directory_path() / ("pickvision-snapshots-" + std::to_string(::getuid()));
 }
 
-Expected<std::pair<CameraConfig, CameraConfig>> cameraConfigs(const Loaded& l, const DaemonArgs& args) {
+// With --replay the cell has one camera when its `cameras:` lists one, or, without
+// `cameras:`, when every job is sort2d.
+Expected<CameraConfigs> cameraConfigs(const Loaded& l, const DaemonArgs& args) {
   if (args.replay) {
     CameraConfig c;
     c.driver = "replay";
     c.id = args.replay->string();
-    return std::pair{c, c};
+    const bool single = l.cell.cameras ? l.cell.cameras->single : !l.cell.needsStereo();
+    return CameraConfigs{c, single ? std::nullopt : std::optional<CameraConfig>(c)};
   }
   if (!l.cell.cameras)
     return fail(Errc::kConfig, l.cell.file.string() + ": 'cameras' is required unless pickvisiond runs with --replay");
-  return std::pair{l.cell.cameras->left, l.cell.cameras->right};
+  const CameraPairConfig& c = *l.cell.cameras;
+  return CameraConfigs{c.left, c.single ? std::nullopt : std::optional<CameraConfig>(c.right)};
 }
 
 PipelineOptions pipelineOptions(const Loaded& l, bool replay) {
@@ -88,8 +117,9 @@ PipelineOptions pipelineOptions(const Loaded& l, bool replay) {
   o.settleOffMs = l.cell.projector.settleOffMs;
   if (l.cell.cameras) {
     o.pairToleranceUs = l.cell.cameras->pairToleranceUs;
-    o.frameTimeout = std::chrono::milliseconds(
-        std::max(l.cell.cameras->left.frameTimeoutMs, l.cell.cameras->right.frameTimeoutMs));
+    const auto& c = *l.cell.cameras;
+    o.frameTimeout = std::chrono::milliseconds(c.single ? c.left.frameTimeoutMs
+                                                        : std::max(c.left.frameTimeoutMs, c.right.frameTimeoutMs));
   }
   o.slotWait = std::chrono::milliseconds(l.cell.daemon.slotWaitMs);
   return o;
@@ -107,6 +137,7 @@ void noteRestartOnly(const Loaded& before, const Loaded& after) {
     spdlog::warn("reload: the projector I/O module address takes effect after a restart");
   if (before.cell.cameras.has_value() != after.cell.cameras.has_value() ||
       (before.cell.cameras && (before.cell.cameras->left.id != after.cell.cameras->left.id ||
+                               before.cell.cameras->single != after.cell.cameras->single ||
                                before.cell.cameras->right.id != after.cell.cameras->right.id)))
     spdlog::warn("reload: camera changes take effect after a restart");
 }
@@ -158,10 +189,18 @@ int runDaemon(const DaemonArgs& args) {
   // 2. devices
   auto cams = cameraConfigs(current, args);
   if (!cams) return startupError("configuration", cams.error(), 2);
-  auto left = createCamera("left", cams->first);
+  if (auto ok = checkCameraCount(current, cams->right.has_value()); !ok)
+    return startupError("configuration", ok.error(), 2);
+  auto left = createCamera("left", cams->left);
   if (!left) return startupError("left camera", left.error(), 1);
-  auto right = createCamera("right", cams->second);
-  if (!right) return startupError("right camera", right.error(), 1);
+  std::unique_ptr<Camera> rightCamera;
+  if (cams->right) {
+    auto right = createCamera("right", *cams->right);
+    if (!right) return startupError("right camera", right.error(), 1);
+    rightCamera = std::move(*right);
+  } else {
+    spdlog::info("one camera (left): the cell runs sort2d jobs only");
+  }
   std::unique_ptr<Projector> projector = current.cell.projector.enabled
                                              ? createModbusProjector(current.cell.projector)
                                              : createVirtualProjector();
@@ -169,7 +208,7 @@ int runDaemon(const DaemonArgs& args) {
 
   // 3. pipeline and the cell service
   ResultStore results;
-  Pipeline pipeline(std::move(*left), std::move(*right), *projector, results, pipelineOptions(current, args.replay.has_value()));
+  Pipeline pipeline(std::move(*left), std::move(rightCamera), *projector, results, pipelineOptions(current, args.replay.has_value()));
   if (auto ok = pipeline.start(); !ok) return startupError("cameras", ok.error(), 1);
   SnapshotStore snapshots(snapshotDir(dc), dc.snapshotMaxCount, static_cast<std::uint64_t>(dc.snapshotMaxMb) << 20);
   spdlog::info("snapshots: {}", snapshots.dir().string());
@@ -215,6 +254,8 @@ int runDaemon(const DaemonArgs& args) {
         sd_notify(0, "RELOADING=1");
         spdlog::info("SIGHUP: reloading {}", args.config.string());
         auto next = loadAll(args);
+        if (next)
+          if (auto ok = checkCameraCount(*next, pipeline.hasRightCamera()); !ok) next = std::unexpected(ok.error());
         if (!next) {
           spdlog::error("reload: keeping the running configuration: {}", next.error().describe());
         } else {

@@ -108,8 +108,10 @@ Expected<LiveCell::RecordPtr> LiveCell::awaitLatest(std::chrono::milliseconds ti
   }
 }
 
-void LiveCell::fixModelIndex(Detection& d) const {
+void LiveCell::fixModelIndex(Detection& d, const std::string& job) const {
   std::lock_guard lock(jobsMutex_);
+  for (std::size_t i = 0; i < jobs_.names.size() && i < jobs_.modes.size(); ++i)
+    if (jobs_.names[i] == job && jobs_.modes[i] == JobMode::kSort2d) return;
   for (std::size_t i = 0; i < jobs_.models.size(); ++i)
     if (jobs_.models[i] == d.model) d.modelIndex = static_cast<int>(i);
 }
@@ -134,7 +136,7 @@ Expected<NextObject> LiveCell::next(std::chrono::milliseconds timeout) {
   if (cursorScene_ != r.sceneId) cursorScene_ = r.sceneId, cursor_ = 0;
   if (cursor_ < r.objects.size()) {
     out.object = r.objects[cursor_++];
-    fixModelIndex(*out.object);
+    fixModelIndex(*out.object, r.job);
   }
   out.remaining = static_cast<int>(r.objects.size() - cursor_);
   return out;
@@ -145,7 +147,7 @@ Expected<SceneObjects> LiveCell::allObjects(std::chrono::milliseconds timeout) {
   if (!rec) return std::unexpected(rec.error());
   const SceneRecord& r = **rec;
   SceneObjects out{r.sceneId, r.objects};
-  for (auto& d : out.objects) fixModelIndex(d);
+  for (auto& d : out.objects) fixModelIndex(d, r.job);
   return out;
 }
 
@@ -218,8 +220,10 @@ Expected<std::string> LiveCell::snapshot(const std::string& tag, bool failed) {
   if (!rec) return std::unexpected(rec.error());
   auto images = pipeline_.imagesOf((*rec)->sceneId);
   if (!images) return std::unexpected(images.error());
+  nlohmann::json meta = recordMeta(**rec);
+  if (images->left.empty()) meta["projector"] = "off, gray.png only (one camera)";
   auto path = snapshots_.save(std::move(*images), (*rec)->sceneId, failed ? "failed" : "snapshot", tag,
-                              recordMeta(**rec));
+                              std::move(meta));
   if (!path) return std::unexpected(path.error());
   spdlog::info("snapshot of scene {} saved to {}", (*rec)->sceneId, path->string());
   return path->string();
@@ -230,10 +234,13 @@ void LiveCell::onFailedScene(const SceneSlot& s) {
     std::lock_guard lock(jobsMutex_);
     if (!autoSnapshot_) return;
   }
-  if (s.left.empty() || s.gray.empty()) return;
+  // A stereo job without its pair failed before any grab: the slot holds an older scene.
+  if (s.gray.empty() || (s.stages && s.stages->needsStereo() && (!s.pair || s.left.empty()))) return;
   PendingSnapshot p;
-  p.bundle.left = s.left.clone();
-  p.bundle.right = s.right.clone();
+  if (s.pair) {
+    p.bundle.left = s.left.clone();
+    p.bundle.right = s.right.clone();
+  }
   p.bundle.gray = s.gray.clone();
   p.sceneId = s.sceneId;
   p.meta = {{"job", s.stages ? s.stages->job() : ""},

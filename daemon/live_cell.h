@@ -25,6 +25,7 @@ namespace pv {
 struct JobSet {
   std::vector<std::string> names;                     // index = the PLC's job number
   std::vector<std::shared_ptr<SceneStages>> stages;   // same order
+  std::vector<JobMode> modes;                         // same order
   std::vector<std::string> models;                    // CellConfig::models names (HR16 index)
 };
 
@@ -59,7 +60,9 @@ class LiveCell final : public CellService {
   // awaitLatest, and the scene's own error (noted as the last error) when it failed.
   Expected<RecordPtr> awaitSucceeded(std::chrono::milliseconds timeout);
   void noteError(const Error& e) const;
-  void fixModelIndex(Detection& d) const;
+  // HR16: a depalletize job's objects get their index in CellConfig::models; a sort2d job's
+  // keep the index of the model in its job file.
+  void fixModelIndex(Detection& d, const std::string& job) const;
   void onFailedScene(const SceneSlot& slot);
   void writerLoop();
 

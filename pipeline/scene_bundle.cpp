@@ -82,6 +82,7 @@ Expected<void> saveSceneBundle(const fs::path& dir, const SceneBundle& b) {
   if (!fs::create_directory(tmp, ec)) return fail(Errc::kIo, "cannot create " + tmp.string() + ": " + ec.message());
   auto cleanup = [&] { fs::remove_all(tmp, ec); };
   for (auto [name, img] : {std::pair{"left.png", &b.left}, {"right.png", &b.right}, {"gray.png", &b.gray}}) {
+    if (img->empty() && img != &b.gray) continue;  // a 2-D sorting scene: gray.png only
     if (auto ok = writeImageAtomic(tmp / name, *img); !ok) {
       cleanup();
       return ok;

@@ -31,7 +31,8 @@ struct SceneBundle {
 Expected<SceneBundle> loadSceneBundle(const std::filesystem::path& dir);
 
 // Writes into a temporary sibling directory and renames it onto `dir`, so a reader never
-// sees half a bundle. `dir` must not exist yet.
+// sees half a bundle. `dir` must not exist yet. Empty left and right images are left out
+// (a 2-D sorting scene of one camera is gray.png only).
 Expected<void> saveSceneBundle(const std::filesystem::path& dir, const SceneBundle& bundle);
 
 nlohmann::json truthToJson(const std::vector<TruthObject>& truth);

@@ -1,15 +1,21 @@
-// Replay back-end: serves a directory of scene bundles as one camera of a stereo pair.
+// Replay back-end: serves a directory of scene bundles, or of single images, as one camera.
 //
-// The directory is either one bundle (left.png, right.png, gray.png) or holds bundles as
-// sub-directories, served in name order and looping. The role comes from the camera's
-// name: "left" serves left.png under the projector and gray.png without it; "right" serves
-// right.png (a right camera has no gray image in the bundle contract). Each projector-on
-// trigger starts the next scene, so the two roles stay in step as long as both are
-// triggered with the pattern for every scene, which is what the scene sequence does.
+// The directory is one bundle (left.png, right.png, gray.png; or gray.png alone), or holds
+// bundles as sub-directories and/or single images (*.png, *.pgm, *.tif, *.tiff, *.bmp, *.jpg)
+// as files, served in name order and looping. A single image, like a bundle with gray.png
+// only, is a gray-only scene: the projector-off image of one camera (2-D sorting cell).
+// The role comes from the camera's name: "left" serves left.png under the projector and
+// gray.png without it; "right" serves right.png (a right camera has no gray image in the
+// bundle contract, and no gray-only scene). A trigger moves on to the next scene, except a
+// projector-off trigger right after a projector-on one: that is the gray image of the same
+// scene. So the stereo sequence (on, off) and the 2-D sequence (off only) both step one
+// scene per scene, and the two roles stay in step as long as both are triggered with the
+// pattern for every scene, which is what the scene sequence does.
 //
 // All images are decoded at open(): grab() then hands out views of memory that does not
 // change, and the steady state allocates nothing.
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <thread>
 #include <vector>
@@ -39,30 +45,28 @@ class ReplayCamera final : public Camera {
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
       return fail(Errc::kCamera, name() + " replay camera: '" + dir.string() + "' is not a directory");
-    std::vector<fs::path> scenes;
-    if (fs::exists(dir / "left.png")) {
+    std::vector<fs::path> scenes;  // bundle directories and single image files
+    if (isBundle(dir)) {
       scenes.push_back(dir);
     } else {
       for (const auto& e : fs::directory_iterator(dir, ec))
-        if (e.is_directory() && fs::exists(e.path() / "left.png")) scenes.push_back(e.path());
+        if ((e.is_directory() && isBundle(e.path())) || (e.is_regular_file() && isImage(e.path())))
+          scenes.push_back(e.path());
       std::sort(scenes.begin(), scenes.end());
     }
     if (scenes.empty())
-      return fail(Errc::kCamera, name() + " replay camera: no scene bundle (a directory with left.png) in " +
-                                     dir.string());
+      return fail(Errc::kCamera, name() + " replay camera: no scene bundle (a directory with left.png or gray.png) " +
+                                     "and no image file in " + dir.string());
     const bool left = name() != "right";
     on_.clear();
     off_.clear();
     for (const auto& s : scenes) {
-      auto on = readMonoImage(s / (left ? "left.png" : "right.png"));
-      if (!on) return fail(Errc::kCamera, name() + " replay camera: " + on.error().message);
-      auto off = left ? readMonoImage(s / "gray.png") : on;
-      if (!off) return fail(Errc::kCamera, name() + " replay camera: " + off.error().message);
-      on_.push_back(*on);
-      off_.push_back(*off);
+      auto ok = left ? loadLeft(s) : loadRight(s);
+      if (!ok) return fail(Errc::kCamera, name() + " replay camera: " + ok.error().message);
     }
     spdlog::info("{} replay camera: {} scenes from {}", name(), scenes.size(), dir.string());
     scene_ = -1;
+    lastOn_ = false;
     return {};
   }
 
@@ -91,9 +95,15 @@ class ReplayCamera final : public Camera {
     const Pending p = pending_[pendingHead_];
     pendingHead_ = (pendingHead_ + 1) % kMaxPending;
     --pendingCount_;
-    if (p.projectorOn || scene_ < 0) scene_ = (scene_ + 1) % static_cast<int>(on_.size());
+    if (p.projectorOn || !lastOn_ || scene_ < 0) scene_ = (scene_ + 1) % static_cast<int>(on_.size());
+    lastOn_ = p.projectorOn;
     Frame f;
     f.image = p.projectorOn ? on_[static_cast<size_t>(scene_)] : off_[static_cast<size_t>(scene_)];
+    if (f.image.empty()) {
+      countFailed();
+      return fail(Errc::kCamera, name() + " replay camera: scene " + std::to_string(scene_) +
+                                     " is a gray image only; a job that needs the stereo pair cannot run on it");
+    }
     f.sequence = ++sequence_;
     f.triggerId = p.triggerId;
     f.timestampNs = p.timestampNs;
@@ -115,8 +125,44 @@ class ReplayCamera final : public Camera {
   };
   static constexpr int kMaxPending = 8;
 
-  std::vector<cv::Mat> on_, off_;  // per scene: pattern image and projector-off image
+  static bool isBundle(const fs::path& d) { return fs::exists(d / "left.png") || fs::exists(d / "gray.png"); }
+  static bool isImage(const fs::path& f) {
+    std::string ext = f.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    return ext == ".png" || ext == ".pgm" || ext == ".tif" || ext == ".tiff" || ext == ".bmp" || ext == ".jpg" ||
+           ext == ".jpeg";
+  }
+
+  // Left role: the pattern image (empty for a gray-only scene) and the projector-off image.
+  Expected<void> loadLeft(const fs::path& s) {
+    const bool single = !fs::is_directory(s);
+    cv::Mat on;
+    if (!single && fs::exists(s / "left.png")) {
+      auto img = readMonoImage(s / "left.png");
+      if (!img) return std::unexpected(img.error());
+      on = *img;
+    }
+    auto off = readMonoImage(single ? s : s / "gray.png");
+    if (!off) return std::unexpected(off.error());
+    on_.push_back(on);
+    off_.push_back(*off);
+    return {};
+  }
+
+  // Right role: right.png, under the projector only.
+  Expected<void> loadRight(const fs::path& s) {
+    if (!fs::is_directory(s) || !fs::exists(s / "left.png"))
+      return fail(Errc::kCamera, s.string() + " is a gray image only (one camera): no right image to serve");
+    auto on = readMonoImage(s / "right.png");
+    if (!on) return std::unexpected(on.error());
+    on_.push_back(*on);
+    off_.push_back(*on);
+    return {};
+  }
+
+  std::vector<cv::Mat> on_, off_;  // per scene: pattern image (empty: gray only), projector-off image
   int scene_ = -1;
+  bool lastOn_ = false;            // the previous trigger was under the projector
   std::uint64_t sequence_ = 0;
   Pending pending_[kMaxPending];
   int pendingHead_ = 0, pendingCount_ = 0;

@@ -10,6 +10,7 @@ namespace {
 class Sort2dStages final : public SceneStages {
  public:
   Sort2dStages(std::string name, match2d::Sort2dJob job) : SceneStages(std::move(name)), job_(std::move(job)) {}
+  bool needsStereo() const override { return false; }
   Expected<void> range(SceneSlot&) override { return {}; }
   Expected<void> extract(SceneSlot&) override { return {}; }
   Expected<void> position(SceneSlot& s) override {

@@ -1,7 +1,8 @@
 #pragma once
-// A 2-D sorting job as the daemon's pipeline stages: nothing on the range and extraction
-// threads, Sort2dJob::detect on the gray image (projector off, left camera) on the
-// positioning thread. Library pv_sort2d_stages (kept apart from pv_match2d so that the
+// A 2-D sorting job as the daemon's pipeline stages: the scene is the gray image of one
+// camera (the left one), grabbed with the projector off and no pairing (needsStereo() is
+// false); nothing on the range and extraction threads, Sort2dJob::detect on the positioning
+// thread, so the poses are those of `pickvision sort` on the same image. Library pv_sort2d_stages (kept apart from pv_match2d so that the
 // matchers do not depend on the daemon runtime).
 //
 // Detection::modelIndex is the model's index in the sort2d job file (its `models:` order).

@@ -75,7 +75,7 @@ Pipeline::Pipeline(std::unique_ptr<Camera> left, std::unique_ptr<Camera> right, 
       settleOffMs_(options.settleOffMs),
       latency_(std::make_unique<Latency>()) {
   workers_[0] = std::make_unique<Worker>(std::move(left));
-  workers_[1] = std::make_unique<Worker>(std::move(right));
+  if (right) workers_[1] = std::make_unique<Worker>(std::move(right));
   for (auto& h : heartbeats_) h.store(nowNs());
 }
 
@@ -83,13 +83,15 @@ Pipeline::~Pipeline() { stop(); }
 
 Expected<void> Pipeline::start() {
   for (auto& w : workers_) {
+    if (!w) continue;
     if (auto ok = w->camera->open(); !ok) return ok;
     if (auto ok = w->camera->start(); !ok) return ok;
   }
   running_.store(true);
   started_.store(true);
   for (auto& h : heartbeats_) h.store(nowNs());
-  for (int i = 0; i < 2; ++i) workers_[i]->thread = std::thread([this, i] { cameraLoop(*workers_[i]); });
+  for (int i = 0; i < 2; ++i)
+    if (workers_[i]) workers_[i]->thread = std::thread([this, i] { cameraLoop(*workers_[i]); });
   for (int i = 0; i < 3; ++i) stageThreads_[i] = std::thread([this, i] { stageLoop(i); });
   return {};
 }
@@ -104,8 +106,9 @@ void Pipeline::stop() {
   for (auto& t : stageThreads_)
     if (t.joinable()) t.join();
   for (auto& w : workers_)
-    if (w->thread.joinable()) w->thread.join();
-  for (auto& w : workers_) w->camera->close();
+    if (w && w->thread.joinable()) w->thread.join();
+  for (auto& w : workers_)
+    if (w) w->camera->close();
   std::lock_guard lock(retainMutex_);
   pool_.release(retained_);
   retained_ = nullptr;
@@ -117,8 +120,8 @@ void Pipeline::beat(int thread) { heartbeats_[thread].store(nowNs(), std::memory
 bool Pipeline::healthy(std::chrono::milliseconds window) const {
   if (!running_.load()) return false;
   const std::int64_t oldest = nowNs() - std::chrono::duration_cast<std::chrono::nanoseconds>(window).count();
-  for (const auto& h : heartbeats_)
-    if (h.load(std::memory_order_relaxed) < oldest) return false;
+  for (int i = 0; i < 5; ++i)
+    if ((i != kRightThread || workers_[1]) && heartbeats_[i].load(std::memory_order_relaxed) < oldest) return false;
   return true;
 }
 
@@ -164,6 +167,13 @@ Expected<std::uint64_t> Pipeline::capture(std::shared_ptr<SceneStages> stages) {
 }
 
 Expected<void> Pipeline::runSequence(SceneSlot& slot) {
+  if (slot.stages && !slot.stages->needsStereo()) {
+    // 2-D sorting: one image, projector left off (every stereo scene ends with it off).
+    return exposeAndWait(++nextTriggerId_, false, false, slot);
+  }
+  if (!workers_[1])
+    return fail(Errc::kJob, "job '" + (slot.stages ? slot.stages->job() : std::string()) +
+                                "' needs a stereo pair, but this cell has a single camera");
   if (auto ok = projector_.set(true); !ok) return ok;
   std::this_thread::sleep_for(std::chrono::milliseconds(settleOnMs_.load()));
   auto pair = exposeAndWait(++nextTriggerId_, true, true, slot);
@@ -212,6 +222,7 @@ Expected<void> Pipeline::exposeAndWait(std::uint64_t tid, bool projectorOn, bool
                                      std::to_string(options_.pairToleranceUs) + " us");
     reply[0].image.copyTo(slot.left);  // same size and type as the slot: no allocation
     reply[1].image.copyTo(slot.right);
+    slot.pair = true;
     slot.leftNs = reply[0].timestampNs;
     slot.rightNs = reply[1].timestampNs;
   } else {
@@ -347,11 +358,14 @@ Expected<SceneBundle> Pipeline::imagesOf(std::uint64_t sceneId) const {
   std::lock_guard lock(retainMutex_);
   if (!retained_ || retained_->sceneId != sceneId)
     return fail(Errc::kNotFound, "the images of scene " + std::to_string(sceneId) + " are no longer held");
-  if (retained_->left.empty() || retained_->gray.empty())
+  const bool stereoJob = !retained_->stages || retained_->stages->needsStereo();
+  if ((stereoJob && (!retained_->pair || retained_->left.empty())) || retained_->gray.empty())
     return fail(Errc::kNotFound, "scene " + std::to_string(sceneId) + " has no images (its capture failed)");
   SceneBundle b;
-  b.left = retained_->left.clone();
-  b.right = retained_->right.clone();
+  if (retained_->pair) {
+    b.left = retained_->left.clone();
+    b.right = retained_->right.clone();
+  }
   b.gray = retained_->gray.clone();
   return b;
 }
@@ -374,15 +388,16 @@ PipelineStats Pipeline::stats() const {
   s.extract = latency_->extract.get();
   s.position = latency_->position.get();
   s.cycle = latency_->cycle.get();
+  const Worker* right = workers_[1].get();
   s.queues = {{{"left_commands", workers_[0]->commands.stats()},
                {"left_frames", workers_[0]->replies.stats()},
-               {"right_commands", workers_[1]->commands.stats()},
-               {"right_frames", workers_[1]->replies.stats()},
+               {"right_commands", right ? right->commands.stats() : QueueStats{}},
+               {"right_frames", right ? right->replies.stats() : QueueStats{}},
                {"capture_to_range", toRange_.stats()},
                {"range_to_extract", toExtract_.stats()},
                {"extract_to_position", toPosition_.stats()}}};
   s.left = workers_[0]->camera->stats();
-  s.right = workers_[1]->camera->stats();
+  if (right) s.right = right->camera->stats();
   s.projector = projector_.stats();
   s.freeSlots = pool_.freeCount();
   s.poolExhausted = pool_.exhausted();

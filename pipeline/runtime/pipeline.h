@@ -10,6 +10,9 @@
 // trigger both cameras, pair by trigger id and timestamp, projector off, settle, gray grab
 // from the left camera) and returns once the images are in; the three stages then compute
 // while the robot moves. Captures are serialized: a second caller gets Errc::kBusy.
+// A job whose stages do not need the stereo pair (SceneStages::needsStereo(), 2-D sorting)
+// gets the gray grab from the left camera only: no projector switching, no pairing. A
+// pipeline built without a right camera (a single-camera cell) runs only such jobs.
 //
 // Queues (SpscQueue) and their full policies:
 //   commands to a camera     capacity 4   reject-newest  (the scene fails with CAMERA)
@@ -85,13 +88,15 @@ class Pipeline {
   // snapshots); it must be quick: copy what it needs and return.
   using FailedSceneHook = std::function<void(const SceneSlot&)>;
 
+  // `right` may be null: a single-camera cell (gray-only jobs; a stereo job's capture fails
+  // with Errc::kJob).
   Pipeline(std::unique_ptr<Camera> left, std::unique_ptr<Camera> right, Projector& projector, ResultStore& results,
            PipelineOptions options);
   ~Pipeline();
   Pipeline(const Pipeline&) = delete;
   Pipeline& operator=(const Pipeline&) = delete;
 
-  // Opens and starts both cameras, then the threads. Errc::kCamera naming the camera.
+  // Opens and starts the cameras, then the threads. Errc::kCamera naming the camera.
   Expected<void> start();
   // Refuses new captures, lets the scenes in flight finish (published to the ResultStore),
   // joins every thread and closes the cameras. Idempotent.
@@ -110,7 +115,9 @@ class Pipeline {
   bool healthy(std::chrono::milliseconds window) const;
   PipelineStats stats() const;
   // Copies of the images of the latest finished scene, when it is `sceneId`; kNotFound else.
+  // A gray-only scene's bundle has empty left and right images.
   Expected<SceneBundle> imagesOf(std::uint64_t sceneId) const;
+  bool hasRightCamera() const { return workers_[1] != nullptr; }
 
   void setFailedSceneHook(FailedSceneHook hook);
   void setSettleTimes(int onMs, int offMs);

@@ -30,6 +30,7 @@ struct SceneSlot {
   std::uint64_t sceneId = 0;
   std::shared_ptr<SceneStages> stages;   // the job's stages, fixed at capture time
   cv::Mat left, right, gray;             // projector on (pair), projector off (left)
+  bool pair = false;                     // left/right hold this scene's pair (false: gray only)
   std::int64_t leftNs = 0, rightNs = 0, grayNs = 0;  // exposure timestamps (monotonic)
   std::int64_t captureWallNs = 0;        // CLOCK_REALTIME when the images were in
   Clock::time_point triggered{}, captured{}, done{};
@@ -44,6 +45,7 @@ struct SceneSlot {
   void reset() {
     sceneId = 0;
     stages.reset();
+    pair = false;
     leftNs = rightNs = grayNs = captureWallNs = 0;
     triggered = captured = done = {};
     candidates.clear();

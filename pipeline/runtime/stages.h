@@ -21,6 +21,9 @@ class SceneStages {
   virtual Expected<void> range(SceneSlot& slot) = 0;     // range thread
   virtual Expected<void> extract(SceneSlot& slot) = 0;   // extraction thread
   virtual Expected<void> position(SceneSlot& slot) = 0;  // positioning thread
+  // True: the scene sequence grabs the stereo pair under the projector, then the gray image.
+  // False: the gray image of the left camera only, projector off (2-D sorting, one camera).
+  virtual bool needsStereo() const { return true; }
   const std::string& job() const { return job_; }
 
  protected:

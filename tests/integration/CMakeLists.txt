@@ -3,3 +3,4 @@
 add_subdirectory(cli)
 add_subdirectory(daemon)
 add_subdirectory(gige)
+add_subdirectory(sort2d)
