@@ -151,6 +151,17 @@ for rnd in range(2):
         check(same(objs, offline[k]), f"round {rnd}, scene {k}: daemon {objs} != pickvision sort {offline[k]}")
     print(f"round {rnd}: {N_SCENES} scenes, the daemon's poses are pickvision sort's")
 
+# SNAPSHOT of a sort2d scene: gray.png only (no pair), and sorting it offline gives the poses.
+snap = r.ask("SNAPSHOT,sorted")
+check(snap.startswith("OK,"), "SNAPSHOT: " + snap)
+snap_dir = snap.split(",", 1)[1]
+check(os.path.isfile(os.path.join(snap_dir, "gray.png")) and not os.path.exists(os.path.join(snap_dir, "left.png")),
+      f"a sort2d snapshot holds gray.png only: {os.listdir(snap_dir)}")
+meta = json.load(open(os.path.join(snap_dir, "meta.json")))
+check(meta["job"] == "sort" and len(meta["objects"]) == len(offline[-1]), f"snapshot meta: {meta}")
+again = json.loads(run([PICKVISION, "sort", "--job", jobs["sort"], os.path.join(snap_dir, "gray.png")], "sort snapshot"))
+check(same(objs, [p for p in again["parts"] if p["recognized"]]), "pickvision sort on the snapshot's gray.png")
+
 # GET walks the same order, then EMPTY; STATUS names the job.
 t = r.ask("TRIGGER,sort_rev")
 sid = int(t.split(",")[1])
