@@ -42,6 +42,9 @@ Expected<void> StereoCalibration::validate() const {
 
 Expected<StereoCalibration> loadCalibration(const std::filesystem::path& path) {
   const std::string name = path.string();
+  if (name.empty())  // a cell of sort2d jobs only may leave `calibration` out
+    return fail(Errc::kCalibration, "no calibration file: the cell config has no 'calibration' (a depalletize job "
+                                    "needs the stereo calibration)");
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return fail(Errc::kCalibration, "calibration file not found: " + name);
   cv::FileStorage fs;
