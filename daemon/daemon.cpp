@@ -34,9 +34,26 @@ struct Loaded {
   JobSet jobs;
 };
 
-Expected<Loaded> loadAll(const DaemonArgs& args) {
+// The daemon has a right camera, or every job of `cell` runs on the left one alone. Needed
+// beyond the config's own check when the cameras come from --replay, and on reload (the
+// cameras of the running daemon change only with a restart).
+Expected<void> checkCameraCount(const CellConfig& cell, bool haveRight) {
+  if (haveRight) return {};
+  for (const auto& job : cell.jobs)
+    if (job.mode != JobMode::kSort2d)
+      return fail(Errc::kConfig, cell.file.string() + ": job '" + job.name +
+                                     "': 'mode' is depalletize, which needs a stereo pair, but the daemon runs a "
+                                     "single camera (a single-camera cell runs sort2d jobs only; its cameras change "
+                                     "only with a restart)");
+  return {};
+}
+
+// haveRight: the running daemon's cameras (on reload), checked before anything is built.
+Expected<Loaded> loadAll(const DaemonArgs& args, std::optional<bool> haveRight = std::nullopt) {
   auto cell = loadCellConfig(args.config);
   if (!cell) return std::unexpected(cell.error());
+  if (haveRight)
+    if (auto ok = checkCameraCount(*cell, *haveRight); !ok) return std::unexpected(ok.error());
   if (args.tcpPort) cell->daemon.tcpPort = *args.tcpPort;
   if (args.modbusPort) cell->daemon.modbusPort = *args.modbusPort;
   if (args.httpPort) cell->daemon.httpPort = *args.httpPort;
@@ -57,20 +74,6 @@ Expected<Loaded> loadAll(const DaemonArgs& args) {
     l.jobs.modes.push_back(job.mode);
   }
   return l;
-}
-
-// The daemon has a right camera, or every job of `l` runs on the left one alone. Needed
-// beyond the config's own check when the cameras come from --replay, and on reload (the
-// cameras of the running daemon change only with a restart).
-Expected<void> checkCameraCount(const Loaded& l, bool haveRight) {
-  if (haveRight) return {};
-  for (const auto& job : l.cell.jobs)
-    if (job.mode != JobMode::kSort2d)
-      return fail(Errc::kConfig, l.cell.file.string() + ": job '" + job.name +
-                                     "': 'mode' is depalletize, which needs a stereo pair, but the daemon runs a "
-                                     "single camera (a single-camera cell runs sort2d jobs only; its cameras change "
-                                     "only with a restart)");
-  return {};
 }
 
 struct CameraConfigs {
@@ -189,7 +192,7 @@ int runDaemon(const DaemonArgs& args) {
   // 2. devices
   auto cams = cameraConfigs(current, args);
   if (!cams) return startupError("configuration", cams.error(), 2);
-  if (auto ok = checkCameraCount(current, cams->right.has_value()); !ok)
+  if (auto ok = checkCameraCount(current.cell, cams->right.has_value()); !ok)
     return startupError("configuration", ok.error(), 2);
   auto left = createCamera("left", cams->left);
   if (!left) return startupError("left camera", left.error(), 1);
@@ -253,9 +256,7 @@ int runDaemon(const DaemonArgs& args) {
       if (sig == SIGHUP) {
         sd_notify(0, "RELOADING=1");
         spdlog::info("SIGHUP: reloading {}", args.config.string());
-        auto next = loadAll(args);
-        if (next)
-          if (auto ok = checkCameraCount(*next, pipeline.hasRightCamera()); !ok) next = std::unexpected(ok.error());
+        auto next = loadAll(args, pipeline.hasRightCamera());
         if (!next) {
           spdlog::error("reload: keeping the running configuration: {}", next.error().describe());
         } else {

@@ -243,6 +243,27 @@ check(parse_all(r.ask("GET_ALL,60000"))[1], "the sort job still runs after the r
 r.close()
 check(d.stop() == 0, "pickvisiond exit code after SIGTERM")
 
+# --replay without `cameras:`: every job is sort2d, so the daemon runs one replay camera. A
+# reload adding a depalletize job (a valid config by itself) is refused: the cameras of the
+# running daemon change only with a restart.
+replay_text = f"jobs:\n  - {{name: sort, mode: sort2d, sort2d: \"{jobs['sort']}\"}}\n" \
+              f"daemon:\n  snapshot_dir: \"{os.path.join(wd, 'snapshots')}\"\n"
+open(cfg, "w").write(replay_text)
+d = start_daemon(cfg, replay=False, extra_args=["--replay", os.path.join(wd, "scenes"), "--log-level", "warn"])
+r = Robot(d.ports["tcp"])
+check(r.ask("TRIGGER").startswith("OK,"), "TRIGGER with --replay")
+check(same(parse_all(r.ask("GET_ALL,60000"))[1], offline[0]), "--replay: the first image's poses")
+open(cfg, "w").write(replay_text.replace("jobs:\n", "calibration: stereo.yaml\n"
+                                                  "models: [{name: box, size_mm: [600, 400, 150]}]\n"
+                                                  "jobs:\n  - {name: pallet}\n"))
+d.proc.send_signal(signal.SIGHUP)
+line = wait_stderr(d, "reload: keeping the running configuration", 30)
+check("job 'pallet'" in line and "'mode'" in line and "single camera" in line, "reload refusal: " + line)
+check(r.ask("TRIGGER,sort").startswith("OK,"), "TRIGGER after the refused reload (--replay)")
+check(same(parse_all(r.ask("GET_ALL,60000"))[1], offline[1]), "--replay: the second image's poses")
+r.close()
+check(d.stop() == 0, "pickvisiond (--replay) exit code after SIGTERM")
+
 # At start: the same config, and a single-camera cell without jobs (its default job is
 # depalletize), are configuration errors: exit 2, naming the job / the key.
 for text, needles in ((bad, ("jobs[0].mode", "pallet", "single-camera")),
