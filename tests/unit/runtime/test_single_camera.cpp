@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "common/files.h"
+#include "daemon/live_cell.h"
 #include "drivers/io/projector.h"
 #include "pipeline/runtime/pipeline.h"
 #include "tests/unit/runtime/scenes_fixture.h"
@@ -27,17 +28,19 @@ fs::path makeImages(const std::string& name, int count) {
   return dir;
 }
 
-// The gray pixel as the detection's z; needs no stereo pair.
+// The gray pixel as the detection's z; needs no stereo pair. Its one part is model "box",
+// index 2 in its own job file (as a sort2d job reports it).
 class GrayStages final : public SceneStages {
  public:
-  GrayStages() : SceneStages("gray") {}
+  explicit GrayStages(std::string job = "gray") : SceneStages(std::move(job)) {}
   bool needsStereo() const override { return false; }
   Expected<void> range(SceneSlot&) override { return {}; }
   Expected<void> extract(SceneSlot&) override { return {}; }
   Expected<void> position(SceneSlot& s) override {
     s.objects.clear();
     Detection d;
-    d.model = "part";
+    d.model = "box";
+    d.modelIndex = 2;
     d.z = s.gray.at<std::uint8_t>(0, 0);
     s.objects.push_back(d);
     return {};
@@ -151,6 +154,41 @@ TEST(Pipeline, AStereoCellRunsAGrayJobOnTheLeftCameraWithTheProjectorOff) {
   EXPECT_EQ(r->objects[0].z, 3) << "gray.png of the first bundle";
   EXPECT_EQ(pipeline.stats().projector.switches, 0u);
   EXPECT_EQ(pipeline.stats().right.completed, 0u) << "the right camera is not triggered";
+  pipeline.stop();
+  fs::remove_all(dir);
+}
+
+TEST(LiveCell, ASort2dJobKeepsItsJobFileModelIndexAndSnapshotsGrayOnly) {
+  const auto dir = makeImages("pv_cell_single", 2);
+  auto left = createCamera("left", test::replayConfig(dir));
+  ASSERT_TRUE(left);
+  auto projector = createVirtualProjector();
+  ResultStore results;
+  Pipeline pipeline(std::move(*left), nullptr, *projector, results, options());
+  ASSERT_TRUE(pipeline.start());
+  SnapshotStore snapshots(dir / "snapshots", 3, 1u << 30);
+  JobSet jobs;
+  jobs.names = {"sort", "also_sort"};
+  jobs.stages = {std::make_shared<GrayStages>("sort"), std::make_shared<GrayStages>("also_sort")};
+  jobs.modes = {JobMode::kSort2d, JobMode::kDepalletize};  // the second as if it were depalletize
+  jobs.models = {"box"};  // the cell's models: "box" is index 0 there
+  LiveCell cell(pipeline, results, snapshots, jobs, true);
+  ASSERT_TRUE(cell.trigger("sort"));
+  auto next = cell.next(10s);
+  ASSERT_TRUE(next && next->object) << (next ? "empty" : next.error().message);
+  EXPECT_EQ(next->object->modelIndex, 2) << "HR16 of a sort2d job: the index in its job file";
+  auto all = cell.allObjects(10s);
+  ASSERT_TRUE(all);
+  EXPECT_EQ(all->objects.at(0).modelIndex, 2);
+  auto path = cell.snapshot("one", false);
+  ASSERT_TRUE(path) << path.error().message;
+  EXPECT_TRUE(fs::exists(fs::path(*path) / "gray.png"));
+  EXPECT_FALSE(fs::exists(fs::path(*path) / "left.png")) << "no pair in a 2-D scene";
+  ASSERT_TRUE(cell.trigger("also_sort"));
+  next = cell.next(10s);
+  ASSERT_TRUE(next && next->object);
+  EXPECT_EQ(next->object->modelIndex, 0) << "a depalletize job: the index in the cell's models";
+  cell.shutdown(1s);
   pipeline.stop();
   fs::remove_all(dir);
 }
