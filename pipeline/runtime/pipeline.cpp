@@ -168,17 +168,24 @@ Expected<std::uint64_t> Pipeline::capture(std::shared_ptr<SceneStages> stages) {
 
 Expected<void> Pipeline::runSequence(SceneSlot& slot) {
   if (slot.stages && !slot.stages->needsStereo()) {
-    // 2-D sorting: one image, projector left off (every stereo scene ends with it off).
+    // 2-D sorting: one image with the projector off. Every stereo scene ends by switching it
+    // off, so the coil is written only while its state is unknown (start, a failed write).
+    if (!projectorKnownOff_) {
+      if (auto off = projector_.set(false); !off) return off;
+      projectorKnownOff_ = true;
+    }
     return exposeAndWait(++nextTriggerId_, false, false, slot);
   }
   if (!workers_[1])
     return fail(Errc::kJob, "job '" + (slot.stages ? slot.stages->job() : std::string()) +
                                 "' needs a stereo pair, but this cell has a single camera");
+  projectorKnownOff_ = false;
   if (auto ok = projector_.set(true); !ok) return ok;
   std::this_thread::sleep_for(std::chrono::milliseconds(settleOnMs_.load()));
   auto pair = exposeAndWait(++nextTriggerId_, true, true, slot);
   // Switch off even when the pair failed, so the projector is not left burning.
   auto off = projector_.set(false);
+  projectorKnownOff_ = off.has_value();
   if (!pair) return pair;
   if (!off) return off;
   std::this_thread::sleep_for(std::chrono::milliseconds(settleOffMs_.load()));

@@ -11,7 +11,8 @@
 // from the left camera) and returns once the images are in; the three stages then compute
 // while the robot moves. Captures are serialized: a second caller gets Errc::kBusy.
 // A job whose stages do not need the stereo pair (SceneStages::needsStereo(), 2-D sorting)
-// gets the gray grab from the left camera only: no projector switching, no pairing. A
+// gets the gray grab from the left camera only, with the projector off (switched off first
+// only when its state is unknown: before any scene, or after a failed write), no pairing. A
 // pipeline built without a right camera (a single-camera cell) runs only such jobs.
 //
 // Queues (SpscQueue) and their full policies:
@@ -162,6 +163,7 @@ class Pipeline {
   std::atomic<bool> capturing_{false}, stopping_{false}, running_{false}, started_{false};
   std::atomic<std::uint64_t> lastSceneId_{0};
   std::uint64_t nextTriggerId_ = 0;
+  bool projectorKnownOff_ = false;  // the last coil write switched it off (under captureMutex_)
   std::atomic<int> settleOnMs_, settleOffMs_;
 
   std::mutex publishMutex_;

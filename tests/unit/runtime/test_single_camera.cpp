@@ -125,7 +125,7 @@ TEST(Pipeline, ASingleCameraRunsGrayJobsWithoutProjectorOrPairing) {
     EXPECT_TRUE(images->left.empty() && images->right.empty()) << "a gray-only scene has no pair";
     EXPECT_EQ(images->gray.at<uchar>(0, 0), 10 * (k % 3) + 3);
   }
-  EXPECT_EQ(pipeline.stats().projector.switches, 0u) << "the projector stays off";
+  EXPECT_EQ(pipeline.stats().projector.switches, 1u) << "switched off once (its state was unknown), then left off";
   EXPECT_EQ(pipeline.stats().pairing.pairs, 0u);
   EXPECT_TRUE(pipeline.healthy(10s)) << "no right camera thread to wait for";
   // A stereo job cannot run on one camera: the scene fails with JOB, naming the job.
@@ -147,13 +147,16 @@ TEST(Pipeline, AStereoCellRunsAGrayJobOnTheLeftCameraWithTheProjectorOff) {
   ResultStore results;
   Pipeline pipeline(std::move(*left), std::move(*right), *projector, results, options());
   ASSERT_TRUE(pipeline.start());
+  auto first = pipeline.capture(std::make_shared<test::MarkerStages>());  // a stereo scene: on, pair, off, gray
+  ASSERT_TRUE(first && waitScene(results, *first));
+  EXPECT_EQ(pipeline.stats().projector.switches, 2u);
   auto id = pipeline.capture(std::make_shared<GrayStages>());
   ASSERT_TRUE(id) << id.error().message;
   auto r = waitScene(results, *id);
   ASSERT_TRUE(r && r->ok);
-  EXPECT_EQ(r->objects[0].z, 3) << "gray.png of the first bundle";
-  EXPECT_EQ(pipeline.stats().projector.switches, 0u);
-  EXPECT_EQ(pipeline.stats().right.completed, 0u) << "the right camera is not triggered";
+  EXPECT_EQ(r->objects[0].z, 13) << "gray.png of the next bundle";
+  EXPECT_EQ(pipeline.stats().projector.switches, 2u) << "the stereo scene left the projector off: no write";
+  EXPECT_EQ(pipeline.stats().right.completed, 1u) << "the right camera is not triggered for the gray scene";
   pipeline.stop();
   fs::remove_all(dir);
 }
