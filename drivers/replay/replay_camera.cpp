@@ -1,8 +1,8 @@
 // Replay back-end: serves a directory of scene bundles, or of single images, as one camera.
 //
 // The directory is one bundle (left.png, right.png, gray.png; or gray.png alone), or holds
-// bundles as sub-directories and/or single images (*.png, *.pgm, *.tif, *.tiff, *.bmp, *.jpg)
-// as files, served in name order and looping. A single image, like a bundle with gray.png
+// bundles as sub-directories, or else single images (*.png, *.pgm, *.tif, *.tiff, *.bmp,
+// *.jpg) as files; served in name order and looping. A single image, like a bundle with gray.png
 // only, is a gray-only scene: the projector-off image of one camera (2-D sorting cell).
 // The role comes from the camera's name: "left" serves left.png under the projector and
 // gray.png without it; "right" serves right.png (a right camera has no gray image in the
@@ -45,13 +45,15 @@ class ReplayCamera final : public Camera {
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
       return fail(Errc::kCamera, name() + " replay camera: '" + dir.string() + "' is not a directory");
-    std::vector<fs::path> scenes;  // bundle directories and single image files
+    std::vector<fs::path> scenes, images;  // bundle directories; single image files
     if (isBundle(dir)) {
       scenes.push_back(dir);
     } else {
-      for (const auto& e : fs::directory_iterator(dir, ec))
-        if ((e.is_directory() && isBundle(e.path())) || (e.is_regular_file() && isImage(e.path())))
-          scenes.push_back(e.path());
+      for (const auto& e : fs::directory_iterator(dir, ec)) {
+        if (e.is_directory() && isBundle(e.path())) scenes.push_back(e.path());
+        else if (e.is_regular_file() && isImage(e.path())) images.push_back(e.path());
+      }
+      if (scenes.empty()) scenes = std::move(images);  // beside bundles, loose images are not scenes
       std::sort(scenes.begin(), scenes.end());
     }
     if (scenes.empty())

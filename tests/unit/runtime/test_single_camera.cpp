@@ -103,6 +103,23 @@ TEST(ReplayCamera, BundlesServedGrayOnlyStepOneSceneAtATime) {
   fs::remove_all(dir);
 }
 
+TEST(ReplayCamera, LooseImagesBesideBundlesAreNotScenes) {
+  const auto dir = test::makeScenes("pv_replay_loose", 2);
+  ASSERT_TRUE(writeImageAtomic(dir / "preview.png", cv::Mat(48, 64, CV_8UC1, cv::Scalar(99))));
+  auto right = createCamera("right", test::replayConfig(dir));
+  ASSERT_TRUE(right);
+  ASSERT_TRUE((*right)->open()) << "the bundles are the scenes; preview.png is not one";
+  ASSERT_TRUE((*right)->start());
+  for (int k = 0; k < 3; ++k) {
+    ASSERT_TRUE((*right)->trigger(k + 1, true));
+    auto f = (*right)->grab(100ms);
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->image.at<uchar>(0, 0), 10 * (k % 2) + 2);
+  }
+  (*right)->close();
+  fs::remove_all(dir);
+}
+
 TEST(Pipeline, ASingleCameraRunsGrayJobsWithoutProjectorOrPairing) {
   const auto dir = makeImages("pv_pipe_single", 3);
   auto left = createCamera("left", test::replayConfig(dir));
