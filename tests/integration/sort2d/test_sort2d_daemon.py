@@ -162,7 +162,7 @@ check(meta["job"] == "sort" and len(meta["objects"]) == len(offline[-1]), f"snap
 again = json.loads(run([PICKVISION, "sort", "--job", jobs["sort"], os.path.join(snap_dir, "gray.png")], "sort snapshot"))
 check(same(objs, [p for p in again["parts"] if p["recognized"]]), "pickvision sort on the snapshot's gray.png")
 
-# GET walks the same order, then EMPTY; STATUS names the job.
+# TRIGGER,<job> switches the job; GET walks the same order, then EMPTY.
 t = r.ask("TRIGGER,sort_rev")
 sid = int(t.split(",")[1])
 expect = offline[0]  # the replay loop is back at scene 0; the other job finds the same parts
