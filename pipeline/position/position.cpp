@@ -21,6 +21,7 @@ constexpr int kMapStep = 8;             // lattice of exact projections in the v
 constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (box jitter) ...
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
+constexpr double kMinSideSupport = 0.5;  // share of every side that must be edge
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
@@ -84,6 +85,7 @@ Expected<void> PositionStage::prepareGray(const cv::Mat& gray) {
 Expected<void> PositionStage::position(const cv::Mat& gray, const std::vector<Candidate>& candidates,
                                        std::vector<Detection>& out) {
   out.clear();
+  viewValid_ = false;  // a new scene
   return positionMore(gray, candidates, out);
 }
 
@@ -120,7 +122,15 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
     hi[1] = std::max(hi[1], c->y + r);
     zsum += c->z;
   }
-  top_.z = zsum / group.size();
+  const double z = zsum / group.size();
+  // The later rounds of a scene search next to faces already found, on the same layer: the
+  // view of the first round serves them when it covers them. (It is not made larger to
+  // cover more: the edge threshold follows the view's content, and more floor raises it.)
+  if (viewValid_ && std::abs(z - top_.z) <= kSameLayerMm / 2 && lo[0] >= top_.x0 && lo[1] >= top_.y0 &&
+      hi[0] <= top_.x0 + top_.size.width * top_.pxMm && hi[1] <= top_.y0 + top_.size.height * top_.pxMm)
+    return;
+  viewValid_ = true;
+  top_.z = z;
   const double distance = std::max(100.0, cam_.centreInRobot.z - top_.z);
   top_.pxMm = params_.pixelMm > 0 ? params_.pixelMm : std::max(0.2, distance / cam_.K(0, 0));
   top_.x0 = lo[0];
@@ -212,6 +222,17 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   fp.fitSize = true;  // boxes vary in size by about 1 %: fit the sides, not the nominal outline
   fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
   fp.searchPx = 3;
+  // The sides measured as pairs first: the fit then only refines edges already chosen.
+  position::CaliperParams cp;
+  cp.minMagnitude = fp.minMagnitude;
+  cp.ignorePolarity = fp.ignorePolarity;
+  cp.brightFace = params_.polarity != EdgePolarity::kDarkFace;
+  const position::CaliperResult sides =
+      position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, profile_, hits_, peaks_);
+  // Every side of a true face is an edge along most of its length.
+  if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport) return false;
+  pose = sides.pose;
+  if (sides.measured[0] && sides.measured[1]) fp.searchPx = 1.5;
   const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
   // The fit refines; it may not wander off what S found.
   if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
