@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace pv::position {
 namespace {
@@ -107,9 +108,11 @@ void profilePeaks(const std::vector<double>& profile, const std::vector<double>&
   }
 }
 
-CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
-                               const CaliperParams& p, std::vector<double>& profile,
-                               std::vector<double>& hits, std::array<SidePeaks, 4>& peaks) {
+namespace {
+
+CaliperResult measureOnce(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
+                          const CaliperParams& p, std::vector<double>& profile, std::vector<double>& hits,
+                          std::array<SidePeaks, 4>& peaks) {
   for (int k = 0; k < 4; ++k) {
     sideProfile(gx, gy, pose, w, h, k, p, profile, hits);
     profilePeaks(profile, hits, p, peaks[k]);
@@ -149,6 +152,64 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   // Support along the measured lines, in the frame of the measured face.
   for (int k = 0; k < 4; ++k) r.support[k] = sideSupport(gx, gy, r.pose, r.width, r.height, k, 0.0, p);
   return r;
+}
+
+// Peak offset (sub-pixel) of one half of side k (half 0: along < 0) within +-kHalfRangePx of
+// the side's line; NaN without a clear peak.
+constexpr double kHalfRangePx = 2;
+double halfPeak(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h, int side,
+                int half, const CaliperParams& p) {
+  const SideGeometry g(pose, w, h, side, p);
+  const int n = static_cast<int>(std::lround(kHalfRangePx / p.stepPx));
+  std::array<double, 64> prof{};
+  const int count = std::min(2 * n + 1, static_cast<int>(prof.size()));
+  for (int j = half ? g.samples / 2 : 0; j < (half ? g.samples : g.samples / 2); ++j)
+    for (int i = 0; i < count; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
+  int best = 0;
+  for (int i = 1; i < count; ++i)
+    if (prof[i] > prof[best]) best = i;
+  if (best == 0 || best == count - 1 || prof[best] <= 0) return std::numeric_limits<double>::quiet_NaN();
+  return (best - n + contour::parabolicPeak(prof[best - 1], prof[best], prof[best + 1])) * p.stepPx;
+}
+
+// Rotation (degrees) that best aligns the measured sides with their edges: each side's tilt
+// from the offsets of its two halves, the mean over the sides of the measured axes.
+double sideRotationDeg(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, const CaliperParams& p) {
+  double sum = 0, weight = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (!r.measured[k % 2]) continue;
+    const double d0 = halfPeak(gx, gy, r.pose, r.width, r.height, k, 0, p);
+    const double d1 = halfPeak(gx, gy, r.pose, r.width, r.height, k, 1, p);
+    if (!std::isfinite(d0) || !std::isfinite(d1)) continue;
+    const SideGeometry g(r.pose, r.width, r.height, k, p);
+    // The offset grows along the side by -sin(rotation) per unit of length.
+    const double len = g.usable / 2;
+    sum += -std::atan2(d1 - d0, len) * len;
+    weight += len;
+  }
+  return weight > 0 ? sum / weight * 180.0 / CV_PI : 0.0;
+}
+
+constexpr double kMinRotationDeg = 0.02;
+
+}  // namespace
+
+CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
+                               const CaliperParams& p, std::vector<double>& profile, std::vector<double>& hits,
+                               std::array<SidePeaks, 4>& peaks) {
+  CaliperResult r = measureOnce(gx, gy, pose, w, h, p, profile, hits, peaks);
+  if (!r.measured[0] && !r.measured[1]) return r;
+  // The angle of the similarity search is good to about a degree: a side of 300 px then
+  // leans across its edge by several pixels. Turned by what the sides say, measured again.
+  const double turn = sideRotationDeg(gx, gy, r, p);
+  if (std::abs(turn) < kMinRotationDeg) return r;
+  contour::Pose2 turned = r.pose;
+  turned.angleDeg += turn;
+  std::array<SidePeaks, 4> again;
+  CaliperResult r2 = measureOnce(gx, gy, turned, w, h, p, profile, hits, again);
+  if (r2.measured[0] + r2.measured[1] < r.measured[0] + r.measured[1]) return r;
+  peaks = again;
+  return r2;
 }
 
 }  // namespace pv::position

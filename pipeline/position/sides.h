@@ -41,7 +41,7 @@ struct SidePeaks {
 };
 
 struct CaliperResult {
-  contour::Pose2 pose;          // centre and angle of the measured face (angle unchanged)
+  contour::Pose2 pose;          // centre and angle of the measured face
   double width = 0, height = 0; // measured size, pixels
   std::array<bool, 2> measured{};  // axis x (sides 0, 2), axis y (sides 1, 3) measured as a pair
   // Per side, the share of its samples holding an edge of the expected direction within 1 px
@@ -72,6 +72,8 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 
 // Measures the rectangle: per axis the innermost pair of peaks whose distance matches
 // the nominal size; an axis with no such pair keeps the predicted sides (measured = false).
+// Then the angle: each measured side's tilt from the edge offsets of its two halves, the
+// rectangle turned by their mean and measured again. peaks: those of the final measurement.
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& params, std::vector<double>& profile,
                                std::vector<double>& hits, std::array<SidePeaks, 4>& peaks);

@@ -107,6 +107,16 @@ TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
   EXPECT_TRUE(r.measured[0] && r.measured[1]);
   EXPECT_NEAR(r.pose.x, 210.0, 0.25);
   EXPECT_NEAR(r.pose.y, 180.0, 0.25);
+  EXPECT_NEAR(r.pose.angleDeg, a, 0.1);
+  // Predicted a degree off: the long sides lean across their edges by 3 px end to end; the
+  // caliper turns the face back by what its sides say.
+  for (double off : {-1.0, 1.0}) {
+    const CaliperResult t = measureRectangle(gx, gy, {211.0, 179.0, a + off}, w, h, p, profile, hits, peaks);
+    EXPECT_TRUE(t.measured[0] && t.measured[1]) << off;
+    EXPECT_NEAR(t.pose.angleDeg, a, 0.1) << off;
+    EXPECT_NEAR(t.pose.x, 210.0, 0.25) << off;
+    EXPECT_NEAR(t.pose.y, 180.0, 0.25) << off;
+  }
 }
 
 TEST(Caliper, PartOfABiggerFaceHasASideWithoutSupport) {
