@@ -232,12 +232,14 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   // Every side of a true face is an edge along most of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport) return false;
   pose = sides.pose;
-  if (sides.measured[0] && sides.measured[1]) fp.searchPx = 1.5;
-  const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
-  // The fit refines; it may not wander off what S found.
-  if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
-      std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
-    pose = fit.pose;
+  // A face measured on both axes is done: a point-wise fit would let the print and the rims
+  // beside a weak side pull it again. Otherwise the fit refines what S found.
+  if (!sides.measured[0] || !sides.measured[1]) {
+    const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
+    if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
+        std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
+      pose = fit.pose;
+  }
   if (isSplit(cand.modelIndex, pose)) return false;
   toDetection(cand, pose, score, out);
   return true;
