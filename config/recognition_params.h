@@ -24,7 +24,7 @@ enum class EdgePolarity { kAny, kBrightFace, kDarkFace };
 struct PositionParams {
   double searchMm = 30;        // translation window around each candidate, +- mm
   double searchDeg = 6;        // rotation window around each candidate, +- degrees
-  double minScore = 0.7;       // fraction of contour points that must match: true/false
+  double minScore = 0.6;       // fraction of contour points that must match: true/false
   int dilation = 1;            // edge dilation radius in pixels (of the coarse search level)
   double minContrast = 10;     // gray-level gradient magnitude below which no edge is kept
   double pixelMm = 0;          // top-view resolution; 0: the camera's own at the layer height

@@ -21,7 +21,7 @@ constexpr int kMapStep = 8;             // lattice of exact projections in the v
 constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (box jitter) ...
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
-constexpr double kMinSideSupport = 0.5;  // share of every side that must be edge
+constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
