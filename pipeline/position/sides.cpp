@@ -154,6 +154,52 @@ CaliperResult measureOnce(const cv::Mat& gx, const cv::Mat& gy, const contour::P
   return r;
 }
 
+constexpr double kTurnStepDeg = 1.0;
+constexpr int kTurnSteps = 3;
+
+// Sharpness of the measured sides at a trial angle: per side of a measured axis, the highest
+// value of its profile within +-kSharpRangePx of the side's line, summed. An edge leaning
+// across the line spreads over several offsets; at the right angle it stands in one.
+constexpr double kSharpRangePx = 2;
+double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, double angleDeg,
+                 const CaliperParams& p) {
+  contour::Pose2 pose = r.pose;
+  pose.angleDeg = angleDeg;
+  const int n = static_cast<int>(std::lround(kSharpRangePx / p.stepPx));
+  std::array<double, 64> prof{};  // 2 * kSharpRangePx / stepPx + 1 samples
+  double sum = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (!r.measured[k % 2]) continue;
+    const SideGeometry g(pose, r.width, r.height, k, p);
+    prof.fill(0.0);
+    for (int j = 0; j < g.samples; ++j)
+      for (int i = 0; i <= 2 * n; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
+    sum += *std::max_element(prof.begin(), prof.begin() + 2 * n + 1) / g.samples;
+  }
+  return sum;
+}
+
+// The angle of the sharpest sides: a coarse scan of kTurnSteps x kTurnStepDeg either way,
+// then a parabola through the best and its neighbours, refined once at half the step.
+double sharpestAngle(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, const CaliperParams& p) {
+  double step = kTurnStepDeg, centre = r.pose.angleDeg;
+  int best = 0;
+  std::array<double, 2 * kTurnSteps + 1> v{};
+  for (int i = -kTurnSteps; i <= kTurnSteps; ++i) v[i + kTurnSteps] = sharpness(gx, gy, r, centre + i * step, p);
+  for (int i = 1; i < 2 * kTurnSteps + 1; ++i)
+    if (v[i] > v[best]) best = i;
+  centre += (best - kTurnSteps) * step;
+  for (int round = 0; round < 2; ++round) {
+    step /= 2;
+    const double fm = sharpness(gx, gy, r, centre - step, p), f0 = sharpness(gx, gy, r, centre, p),
+                 fp = sharpness(gx, gy, r, centre + step, p);
+    if (fm > f0 && fm >= fp) centre -= step;
+    else if (fp > f0) centre += step;
+    else return centre + step * contour::parabolicPeak(fm, f0, fp);
+  }
+  return centre;
+}
+
 // Peak offset (sub-pixel) of one half of side k (half 0: along < 0) within +-kHalfRangePx of
 // the side's line; NaN without a clear peak.
 constexpr double kHalfRangePx = 2;
@@ -199,15 +245,28 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
                                std::array<SidePeaks, 4>& peaks) {
   CaliperResult r = measureOnce(gx, gy, pose, w, h, p, profile, hits, peaks);
   if (!r.measured[0] && !r.measured[1]) return r;
-  // The angle of the similarity search is good to about a degree: a side of 300 px then
-  // leans across its edge by several pixels. Turned by what the sides say, measured again.
-  const double turn = sideRotationDeg(gx, gy, r, p);
+  // The angle of the similarity search is good to a degree or two: a side of 300 px then
+  // leans across its edge by several pixels. Turned to where the sides are sharpest,
+  // measured again.
+  const double turn = sharpestAngle(gx, gy, r, p) - r.pose.angleDeg;
   if (std::abs(turn) < kMinRotationDeg) return r;
   contour::Pose2 turned = r.pose;
   turned.angleDeg += turn;
   std::array<SidePeaks, 4> again;
   CaliperResult r2 = measureOnce(gx, gy, turned, w, h, p, profile, hits, again);
   if (r2.measured[0] + r2.measured[1] < r.measured[0] + r.measured[1]) return r;
+  // Close to the edges now: the two halves of each side give the last tenths of a degree.
+  const double fine = sideRotationDeg(gx, gy, r2, p);
+  if (std::abs(fine) >= kMinRotationDeg && std::abs(fine) < kTurnStepDeg) {
+    turned = r2.pose;
+    turned.angleDeg += fine;
+    std::array<SidePeaks, 4> last;
+    CaliperResult r3 = measureOnce(gx, gy, turned, w, h, p, profile, hits, last);
+    if (r3.measured[0] + r3.measured[1] >= r2.measured[0] + r2.measured[1]) {
+      peaks = last;
+      return r3;
+    }
+  }
   peaks = again;
   return r2;
 }

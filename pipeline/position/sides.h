@@ -72,8 +72,9 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 
 // Measures the rectangle: per axis the innermost pair of peaks whose distance matches
 // the nominal size; an axis with no such pair keeps the predicted sides (measured = false).
-// Then the angle: each measured side's tilt from the edge offsets of its two halves, the
-// rectangle turned by their mean and measured again. peaks: those of the final measurement.
+// Then the angle: the rectangle turned to where its measured sides are sharpest (+-3
+// degrees), measured again, and turned by the tilt its sides' halves still show (the last
+// tenths of a degree). peaks: those of the final measurement.
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& params, std::vector<double>& profile,
                                std::vector<double>& hits, std::array<SidePeaks, 4>& peaks);
