@@ -191,6 +191,9 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   const double bestAngle = cand.rz + (mid - steps) * kCoarseStepDeg;
   const cv::Point bestAt = angleAt_[mid] + window.tl();
   if (best <= 0) return false;
+  // True/false is decided at the coarse level, where area averaging has halved the noise.
+  const double score = best / static_cast<double>(coarseTmpl_.size());
+  if (score < params_.minScore) return false;
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
@@ -213,9 +216,6 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
         }
       }
   }
-  // True/false is decided at the coarse level, where area averaging has halved the noise.
-  const double score = best / static_cast<double>(coarseTmpl_.size());
-  if (score < params_.minScore) return false;
   contour::Pose2 pose{sx / ties, sy / ties, sa / ties};
   contour::FitParams fp;
   fp.minMagnitude = static_cast<float>(std::max(params_.minContrast, 0.5 * edgeThreshold_));
