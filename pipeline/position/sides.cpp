@@ -160,7 +160,7 @@ constexpr int kTurnSteps = 3;
 // Sharpness of the measured sides at a trial angle: per side of a measured axis, the highest
 // value of its profile within +-kSharpRangePx of the side's line, summed. An edge leaning
 // across the line spreads over several offsets; at the right angle it stands in one.
-constexpr double kSharpRangePx = 2;
+constexpr double kSharpRangePx = 1;
 double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, double angleDeg,
                  const CaliperParams& p) {
   contour::Pose2 pose = r.pose;
