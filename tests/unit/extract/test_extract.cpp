@@ -65,11 +65,11 @@ cv::Mat makeCloud(const Cloud& c, cv::Point2d& lo, cv::Point2d& hi) {
   return pts;
 }
 
-ExtractStage makeStage(double l, double w, double h) {
+ExtractStage makeStage(double l, double w, double h, const ExtractParams& params = {}) {
   ModelConfig m;
   m.name = "box";
   m.sizeMm = cv::Vec3d(l, w, h);
-  auto s = ExtractStage::create(StereoCalibration{}, {m}, ExtractParams{});
+  auto s = ExtractStage::create(StereoCalibration{}, {m}, params);
   EXPECT_TRUE(s.has_value());
   return std::move(*s);
 }
@@ -168,6 +168,40 @@ TEST(Extract, EmptyPalletGivesNoCandidate) {
   std::vector<Candidate> cands;
   ASSERT_TRUE(stage.extractFromRobotPoints(pts, lo, hi, cands));
   EXPECT_TRUE(cands.empty()) << cands.size() << " candidates, first at " << cands[0].x << ", " << cands[0].y;
+}
+
+TEST(Extract, CandidateHeightIsTheSurfaceNotItsNoisiestPoint) {
+  // 2 mm of range noise and several points per 10 mm cell: the highest point of a cell lies
+  // above the surface by about the noise; the face's height must not.
+  Cloud c;
+  c.boxes = {{-300, 0, 0, 644}, {250, 50, 15, 644}};
+  cv::Point2d lo, hi;
+  const cv::Mat pts = makeCloud(c, lo, hi);
+  ExtractStage stage = makeStage(400, 300, 200);
+  std::vector<Candidate> cands;
+  ASSERT_TRUE(stage.extractFromRobotPoints(pts, lo, hi, cands));
+  expectFound(cands, c.boxes);
+  for (const Candidate& k : cands)
+    if (!k.alternative) EXPECT_NEAR(k.z, 644, 0.5) << k.x << ", " << k.y;
+}
+
+TEST(Extract, ALayerBelowTheMinimumHeightIsNoLayer) {
+  Cloud c;
+  c.boxes = {{0, 0, 0, 344}};  // one box on the pallet deck
+  cv::Point2d lo, hi;
+  const cv::Mat pts = makeCloud(c, lo, hi);
+  std::vector<Candidate> cands;
+  ExtractParams params;
+  params.minLayerZMm = 300;
+  ExtractStage above = makeStage(400, 300, 200, params);
+  ASSERT_TRUE(above.extractFromRobotPoints(pts, lo, hi, cands));
+  expectFound(cands, c.boxes);
+  // The same cell without the box: its deck at 144 mm is below the minimum, nothing is a layer.
+  c.boxes.clear();
+  const cv::Mat deck = makeCloud(c, lo, hi);
+  ASSERT_TRUE(above.extractFromRobotPoints(deck, lo, hi, cands));
+  EXPECT_TRUE(cands.empty());
+  EXPECT_FALSE(above.layerZ().has_value());
 }
 
 TEST(Extract, RejectsPointsOfTheWrongType) {
