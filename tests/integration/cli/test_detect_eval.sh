@@ -7,12 +7,12 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-"$PV" simulate --out "$tmp/ds" --scenes 6 --seed 11 --width 640 > /dev/null
+"$PV" simulate --out "$tmp/ds" --scenes 6 --seed 11 > /dev/null
 
 # eval --json: the figures users rely on. Bounds: every figure present, the matched objects
-# within the handling tolerance with a small mean error. The scenes are at half the default
-# resolution (for the test's time); the found/false bounds guard the recognition's present
-# level there (84 % found, 3 false of 56), they are not its targets (docs/recognition.md).
+# within the handling tolerance, the mean errors within the targets. The found, false and
+# success bounds guard the recognition's present level on these six dense scenes (55 of 56
+# found, 1 false, 5 of 6 scenes right); the targets are in docs/recognition.md.
 "$PV" eval --config "$tmp/ds/cell.yaml" "$tmp/ds" --json > "$tmp/eval.json"
 python3 - "$tmp/eval.json" <<'PY'
 import json, sys
@@ -22,11 +22,12 @@ for k in ("scenes", "success_rate", "position_error_mm", "angle_error_deg", "z_e
     assert k in j, k
 assert j["scenes"] == 6 and j["errors"] == 0, j
 found = j["truth_objects"] - j["missed_objects"]
-assert found >= 0.75 * j["truth_objects"], ("found", found, "of", j["truth_objects"])
-assert j["position_error_mm"]["max"] <= 5 and j["position_error_mm"]["mean"] <= 2.0, j["position_error_mm"]
-assert j["angle_error_deg"]["max"] <= 1 and j["angle_error_deg"]["mean"] <= 0.3, j["angle_error_deg"]
+assert found >= 0.9 * j["truth_objects"], ("found", found, "of", j["truth_objects"])
+assert j["success_rate"] >= 50, j["success_rate"]
+assert j["position_error_mm"]["max"] <= 5 and j["position_error_mm"]["mean"] <= 1.0, j["position_error_mm"]
+assert j["angle_error_deg"]["max"] <= 1 and j["angle_error_deg"]["mean"] <= 0.2, j["angle_error_deg"]
 assert j["z_error_mm"]["max"] <= 5, j["z_error_mm"]
-assert j["false_objects"] <= j["truth_objects"] * 0.1, j["false_objects"]
+assert j["false_objects"] <= 3, j["false_objects"]
 PY
 
 # detect: one JSON line per scene, objects with the contract's fields.
