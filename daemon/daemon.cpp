@@ -233,18 +233,21 @@ int runDaemon(const DaemonArgs& args) {
       }
     }
     const auto now = Clock::now();
+    const char* stalled = pipeline.stalledThread(healthWindow);
     if (watchdog && now >= nextPing) {
-      if (pipeline.healthy(healthWindow)) {
+      if (!stalled) {
         sd_notify(0, "WATCHDOG=1");
+        if (stallLogged) spdlog::info("every pipeline thread is back: watchdog pings again");
         stallLogged = false;
       } else if (!stallLogged) {
-        spdlog::error("a pipeline thread has not come back for {} ms: no watchdog ping", healthWindow.count());
+        spdlog::error("pipeline thread {} has not come back for {} ms: no watchdog ping", stalled,
+                      healthWindow.count());
         stallLogged = true;
       }
       nextPing = now + pingEvery;
     }
     if (now >= nextStatus) {
-      sd_notifyf(0, "STATUS=%s", cell.statusLine().c_str());
+      sd_notifyf(0, "STATUS=%s%s%s", cell.statusLine().c_str(), stalled ? ", stalled: " : "", stalled ? stalled : "");
       nextStatus = now + std::chrono::seconds(2);
     }
   }

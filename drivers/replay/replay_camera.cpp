@@ -9,6 +9,12 @@
 //
 // All images are decoded at open(): grab() then hands out views of memory that does not
 // change, and the steady state allocates nothing.
+//
+// Fault injection for tests of the watchdog: while a file named STALL exists in the replay
+// directory, grab() does not return (it checks again every 20 ms), the way a driver stuck in
+// the kernel would hang the acquisition thread. Removing the file lets it go on.
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <thread>
@@ -62,6 +68,7 @@ class ReplayCamera final : public Camera {
       off_.push_back(*off);
     }
     spdlog::info("{} replay camera: {} scenes from {}", name(), scenes.size(), dir.string());
+    stallFile_ = (dir / "STALL").string();
     scene_ = -1;
     return {};
   }
@@ -79,6 +86,10 @@ class ReplayCamera final : public Camera {
   }
 
   Expected<Frame> doGrab(std::chrono::milliseconds timeout) override {
+    if (::access(stallFile_.c_str(), F_OK) == 0) {
+      spdlog::warn("{} replay camera: {} exists: grab() hangs until it is removed", name(), stallFile_);
+      while (::access(stallFile_.c_str(), F_OK) == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     if (pendingCount_ == 0) {
       if (config().trigger != "free") {
         // Nothing was triggered, so nothing can arrive: wait like a camera would.
@@ -116,6 +127,7 @@ class ReplayCamera final : public Camera {
   static constexpr int kMaxPending = 8;
 
   std::vector<cv::Mat> on_, off_;  // per scene: pattern image and projector-off image
+  std::string stallFile_;          // fault injection, see the top of the file
   int scene_ = -1;
   std::uint64_t sequence_ = 0;
   Pending pending_[kMaxPending];

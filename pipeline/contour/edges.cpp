@@ -30,6 +30,36 @@ float pixelAt(const cv::Mat& img, int y, int x) {
                               : static_cast<float>(img.at<std::uint16_t>(y, x));
 }
 
+// 3x3 Sobel gradients with a replicated border, exact for 8- and 16-bit input (the same
+// values as cv::Sobel(..., CV_32F, 1, 0 / 0, 1, 3, 1, 0, BORDER_REPLICATE)). cv::Sobel builds
+// a filter engine on every call; this writes only into gx and gy.
+template <class T>
+void sobel3x3(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
+  const int rows = gray.rows, cols = gray.cols;
+  gx.create(gray.size(), CV_32F);
+  gy.create(gray.size(), CV_32F);
+  for (int y = 0; y < rows; ++y) {
+    const T* a = gray.ptr<T>(std::max(y - 1, 0));
+    const T* b = gray.ptr<T>(y);
+    const T* c = gray.ptr<T>(std::min(y + 1, rows - 1));
+    float* ox = gx.ptr<float>(y);
+    float* oy = gy.ptr<float>(y);
+    auto at = [&](const T* row, int x) { return static_cast<float>(row[std::clamp(x, 0, cols - 1)]); };
+    auto one = [&](int x) {
+      ox[x] = (at(a, x + 1) + 2 * at(b, x + 1) + at(c, x + 1)) - (at(a, x - 1) + 2 * at(b, x - 1) + at(c, x - 1));
+      oy[x] = (at(c, x - 1) + 2 * at(c, x) + at(c, x + 1)) - (at(a, x - 1) + 2 * at(a, x) + at(a, x + 1));
+    };
+    one(0);
+    for (int x = 1; x < cols - 1; ++x) {  // interior: no clamping, vectorised by the compiler
+      ox[x] = (static_cast<float>(a[x + 1]) + 2 * static_cast<float>(b[x + 1]) + static_cast<float>(c[x + 1])) -
+              (static_cast<float>(a[x - 1]) + 2 * static_cast<float>(b[x - 1]) + static_cast<float>(c[x - 1]));
+      oy[x] = (static_cast<float>(c[x - 1]) + 2 * static_cast<float>(c[x]) + static_cast<float>(c[x + 1])) -
+              (static_cast<float>(a[x - 1]) + 2 * static_cast<float>(a[x]) + static_cast<float>(a[x + 1]));
+    }
+    if (cols > 1) one(cols - 1);
+  }
+}
+
 }  // namespace
 
 int directionCode(float gx, float gy) {
@@ -58,10 +88,10 @@ std::uint8_t MatchRule::accept(int code) const {
 void computeEdgeCodes(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
                       cv::Mat& codes) {
   CV_Assert(gray.type() == CV_8UC1 || gray.type() == CV_16UC1);
-  cv::Sobel(gray, gx, CV_32F, 1, 0, 3, 1.0, 0.0, cv::BORDER_REPLICATE);
-  cv::Sobel(gray, gy, CV_32F, 0, 1, 3, 1.0, 0.0, cv::BORDER_REPLICATE);
+  if (gray.depth() == CV_8U) sobel3x3<std::uint8_t>(gray, gx, gy);
+  else sobel3x3<std::uint16_t>(gray, gx, gy);
   codes.create(gray.size(), CV_8UC1);
-  codes.setTo(0);
+  codes = cv::Scalar::all(0);  // not setTo(): Mat::setTo allocates a scratch block per call
   const float thr = minMagnitude * minMagnitude;
   const int rows = gray.rows, cols = gray.cols;
   for (int y = 1; y < rows - 1; ++y) {

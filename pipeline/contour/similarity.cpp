@@ -79,7 +79,7 @@ void similarityMap(const cv::Mat& responses, int imageRows, std::span<const Plac
                    cv::Mat& out) {
   CV_Assert(responses.type() == CV_8UC1 && responses.rows == imageRows * kDirections && pts.size() <= 65535);
   out.create(window.height, window.width, CV_16UC1);
-  out.setTo(0);
+  out = cv::Scalar::all(0);  // not setTo(): Mat::setTo allocates a scratch block per call
   const int cols = responses.cols;
   // Row of the map outer, points inner: the accumulator row stays in L1 while each point adds
   // a contiguous run of its response plane (the linemod "linearised response" idea).

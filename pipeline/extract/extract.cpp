@@ -18,9 +18,48 @@ constexpr double kMaxOverlap = 0.15;      // share of a hypothesis that may over
 constexpr double kDuplicateShift = 0.2;    // a candidate this close (share of the width) ...
 constexpr double kDuplicateAngleDeg = 15;  // ... and this similar in angle repeats another
 
-double rectArea(const std::array<cv::Point2f, 4>& p) {
-  return std::abs(cv::contourArea(std::vector<cv::Point2f>(p.begin(), p.end())));
+double rectArea(const std::array<cv::Point2f, 4>& p) {  // shoelace: contourArea needs a vector
+  double a = 0;
+  for (int i = 0; i < 4; ++i)
+    a += static_cast<double>(p[i].x) * p[(i + 1) % 4].y - static_cast<double>(p[(i + 1) % 4].x) * p[i].y;
+  return std::abs(a) / 2;
 }
+
+// ---- steady state without allocation: the grid follows the scene's extent, so its Mats are
+// views of buffers that only grow, and the 3x3 morphology is done here (cv::morphologyEx and
+// cv::getStructuringElement allocate on every call).
+
+cv::Mat grownView(cv::Mat& store, cv::Size size, int type) {
+  if (store.type() != type || store.cols < size.width || store.rows < size.height)
+    store.create(std::max(size.height, store.rows), std::max(size.width, store.cols), type);
+  return store(cv::Rect(0, 0, size.width, size.height));
+}
+
+// cv::erode / cv::dilate of a CV_8U mask with a 3x3 rectangle and the default border (pixels
+// outside the image take no part). In place is fine: the row pass ends before the column pass.
+void morph3x3(cv::Mat& m, bool dilate, cv::Mat& tmp) {
+  const int rows = m.rows, cols = m.cols;
+  auto op = [dilate](std::uint8_t a, std::uint8_t b) { return dilate ? std::max(a, b) : std::min(a, b); };
+  for (int y = 0; y < rows; ++y) {
+    const std::uint8_t* s = m.ptr<std::uint8_t>(y);
+    std::uint8_t* t = tmp.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cols; ++x) {
+      std::uint8_t v = s[x];
+      if (x > 0) v = op(v, s[x - 1]);
+      if (x + 1 < cols) v = op(v, s[x + 1]);
+      t[x] = v;
+    }
+  }
+  for (int y = 0; y < rows; ++y) {
+    const std::uint8_t* a = tmp.ptr<std::uint8_t>(std::max(y - 1, 0));
+    const std::uint8_t* b = tmp.ptr<std::uint8_t>(y);
+    const std::uint8_t* c = tmp.ptr<std::uint8_t>(std::min(y + 1, rows - 1));
+    std::uint8_t* o = m.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cols; ++x) o[x] = op(op(a[x], b[x]), c[x]);
+  }
+}
+void open3x3(cv::Mat& m, cv::Mat& tmp) { morph3x3(m, false, tmp), morph3x3(m, true, tmp); }
+void close3x3(cv::Mat& m, cv::Mat& tmp) { morph3x3(m, true, tmp), morph3x3(m, false, tmp); }
 
 }  // namespace
 
@@ -63,19 +102,24 @@ Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, 
     minSupportCells_ = std::max(4, static_cast<int>(0.5 * minArea));
     configuredCell_ = grid_.cellMm;
   }
+  const cv::Size gridSize(grid_.cols, grid_.rows);
+  height_ = grownView(heightStore_, gridSize, CV_32F);
+  scratch_ = grownView(scratchStore_, gridSize, CV_32F);
+  mask_ = grownView(maskStore_, gridSize, CV_8U);
+  morphTmp_ = grownView(morphStore_, gridSize, CV_8U);
+  layerMaskOut_ = grownView(layerStore_, gridSize, CV_8U);
   extract::splatHeights(robotPoints, grid_, height_);
   extract::fillHoles(height_, 2, 3, scratch_);
   const auto layer = extract::findTopLayer(height_, kHistBinMm, kLayerWindowMm, minSupportCells_, hist_);
   if (!layer) {
-    layerMaskOut_ = cv::Mat::zeros(height_.size(), CV_8U);
+    layerMaskOut_ = cv::Scalar::all(0);
     return {};
   }
   layerZ_ = layer->z;
   // Everything at or above the layer's lower bound: spikes above it are noise of the layer.
   cv::compare(height_, layer->z - params_.layerToleranceMm, mask_, cv::CMP_GE);
-  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
-  cv::morphologyEx(mask_, mask_, cv::MORPH_CLOSE, k3);
-  cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, k3);
+  close3x3(mask_, morphTmp_);
+  open3x3(mask_, morphTmp_);
   mask_.copyTo(layerMaskOut_);
   taken_.clear();
   resolveLayer(out);
@@ -104,7 +148,7 @@ Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found
     for (int k = 0; k < 4; ++k) poly[k] = cv::Point(cvRound(corners[k].x), cvRound(corners[k].y));
     cv::fillConvexPoly(mask_, poly.data(), 4, cv::Scalar(0));
   }
-  cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+  open3x3(mask_, morphTmp_);
   resolveLayer(out);
   return {};
 }
@@ -114,7 +158,6 @@ Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found
 void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
   double minArea = 1e300;
   for (const auto& m : models_) minArea = std::min(minArea, m.sizeMm[0] * m.sizeMm[1] / (grid_.cellMm * grid_.cellMm));
-  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});
   if (cv::countNonZero(mask_) < 0.5 * minArea) return;
   for (int pass = 0; pass < params_.passes && static_cast<int>(out.size()) < params_.maxCandidates; ++pass) {
     search_.search(mask_, params_.minBoundary, params_.minScore, hyps_);
@@ -166,7 +209,7 @@ void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
       for (int k = 0; k < 4; ++k) poly[k] = cv::Point(cvRound(taken_[i][k].x), cvRound(taken_[i][k].y));
       cv::fillConvexPoly(mask_, poly.data(), 4, cv::Scalar(0));
     }
-    cv::morphologyEx(mask_, mask_, cv::MORPH_OPEN, k3);
+    open3x3(mask_, morphTmp_);
     if (cv::countNonZero(mask_) < 0.5 * minArea) break;
   }
 }

@@ -76,7 +76,8 @@ class ExtractStage {
   int minSupportCells_ = 1;
   extract::GridSpec grid_;
   std::optional<double> layerZ_;
-  cv::Mat robot_, height_, scratch_, mask_, layerMaskOut_;
+  cv::Mat robot_, height_, scratch_, mask_, layerMaskOut_, morphTmp_;  // grid-sized: views of the stores
+  cv::Mat heightStore_, scratchStore_, maskStore_, layerStore_, morphStore_;  // grow only
   std::vector<int> hist_;
   std::vector<extract::Hypothesis> hyps_;
   std::vector<std::array<cv::Point2f, 4>> taken_;

@@ -51,7 +51,7 @@ GridSpec makeGrid(cv::Point2d lo, cv::Point2d hi, double cellMm, double marginMm
 
 void splatHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& height) {
   height.create(g.rows, g.cols, CV_32F);
-  height.setTo(std::numeric_limits<float>::quiet_NaN());
+  height = cv::Scalar::all(std::numeric_limits<float>::quiet_NaN());  // setTo() allocates
   for (int r = 0; r < robot.rows; ++r) {
     const cv::Vec3f* p = robot.ptr<cv::Vec3f>(r);
     for (int c = 0; c < robot.cols; ++c) {

@@ -1,6 +1,7 @@
 #include "pipeline/extract/silhouette.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -9,6 +10,14 @@ namespace pv::extract {
 namespace {
 
 constexpr int kNmsCells = 2;  // a coarse maximum must be the best within +-2 cells
+
+// A view of `store` of `size` and `type`; `store` is reallocated only to grow, so maps whose
+// size follows the layer's bounding box allocate nothing once the largest box was seen.
+cv::Mat grownView(cv::Mat& store, cv::Size size, int type) {
+  if (store.type() != type || store.cols < size.width || store.rows < size.height)
+    store.create(std::max(size.height, store.rows), std::max(size.width, store.cols), type);
+  return store(cv::Rect(0, 0, size.width, size.height));
+}
 
 }  // namespace
 
@@ -33,13 +42,40 @@ void rectangleCorners(double c, double r, double angleDeg, double w, double h, c
     out[i] = cv::Point2f(static_cast<float>(c + xs[i] * cs - ys[i] * sn), static_cast<float>(r + xs[i] * sn + ys[i] * cs));
 }
 
+// Sutherland-Hodgman: a clipped by the half-planes of b's edges (both convex). Replaces
+// cv::intersectConvexConvex, which allocates its output polygon on every call; a convex
+// quadrilateral clipped four times has at most 8 vertices.
 double overlapArea(const cv::Point2f a[4], const cv::Point2f b[4]) {
-  cv::Point2f pa[4], pb[4];
-  std::copy(a, a + 4, pa);
-  std::copy(b, b + 4, pb);
-  cv::Mat inter;
-  const float area = cv::intersectConvexConvex(cv::_InputArray(pa, 4), cv::_InputArray(pb, 4), inter, true);
-  return area > 0 ? area : 0.0;
+  std::array<cv::Point2d, 12> poly[2];
+  for (int i = 0; i < 4; ++i) poly[0][static_cast<size_t>(i)] = a[i];
+  double orient = 0;
+  for (int i = 0; i < 4; ++i)
+    orient += static_cast<double>(b[i].x) * b[(i + 1) % 4].y - static_cast<double>(b[(i + 1) % 4].x) * b[i].y;
+  if (orient == 0) return 0.0;
+  const double sign = orient > 0 ? 1 : -1;
+  int n = 4, cur = 0;
+  for (int e = 0; e < 4 && n > 0; ++e) {
+    const cv::Point2d p(b[e]), q(b[(e + 1) % 4]);
+    auto side = [&](const cv::Point2d& v) { return sign * ((q.x - p.x) * (v.y - p.y) - (q.y - p.y) * (v.x - p.x)); };
+    const auto& in = poly[cur];
+    auto& out = poly[1 - cur];
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+      const cv::Point2d &s0 = in[static_cast<size_t>(i)], &s1 = in[static_cast<size_t>((i + 1) % n)];
+      const double d0 = side(s0), d1 = side(s1);
+      if (d0 >= 0) out[static_cast<size_t>(m++)] = s0;
+      if ((d0 >= 0) != (d1 >= 0)) out[static_cast<size_t>(m++)] = s0 + (d0 / (d0 - d1)) * (s1 - s0);
+    }
+    n = m;
+    cur = 1 - cur;
+  }
+  double area = 0;
+  const auto& r = poly[cur];
+  for (int i = 0; i < n; ++i) {
+    const cv::Point2d &u = r[static_cast<size_t>(i)], &v = r[static_cast<size_t>((i + 1) % n)];
+    area += u.x * v.y - v.x * u.y;
+  }
+  return std::abs(area) / 2;
 }
 
 void SilhouetteSearch::configure(const std::vector<SilhouetteModel>& models, double coarseStepDeg, double fineStepDeg,
@@ -68,12 +104,14 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
   contour::computeEdgeCodes(mask, 100.0f, false, gx_, gy_, codes_);
   contour::dilateCodes(codes_, 1, dilated_);
   contour::computeResponses(dilated_, rule_, responses_);
-  best_.create(box.size(), CV_32F);
-  best_.setTo(0);
-  bestAngle_.create(box.size(), CV_32S);
-  bestAngle_.setTo(-1);
+  // Views of grow-only buffers, filled with operator= (Mat::setTo allocates per call).
+  cv::Mat best = grownView(best_, box.size(), CV_32F), bestAngle = grownView(bestAngle_, box.size(), CV_32S);
+  cv::Mat map = grownView(map_, box.size(), CV_16UC1);
+  best = cv::Scalar::all(0);
+  bestAngle = cv::Scalar::all(-1);
   // Coarse: every rotation at the nominal size; per cell the best (model, angle).
-  std::vector<int> angleCount(models_.size());
+  std::vector<int>& angleCount = angleCount_;
+  angleCount.assign(models_.size(), 0);
   int code = 0;
   for (size_t m = 0; m < models_.size(); ++m) {
     const int n = std::max(1, static_cast<int>(std::lround(models_[m].periodDeg / coarseStep_)));
@@ -81,11 +119,11 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
     const double k = static_cast<double>(outlines_[m].points.size());
     for (int i = 0; i < n; ++i, ++code) {
       contour::placeTemplate(outlines_[m].points, i * models_[m].periodDeg / n, 1.0, placed_);
-      contour::similarityMap(responses_, mask.rows, placed_, box, map_);
+      contour::similarityMap(responses_, mask.rows, placed_, box, map);
       for (int r = 0; r < box.height; ++r) {
-        const std::uint16_t* s = map_.ptr<std::uint16_t>(r);
-        float* b = best_.ptr<float>(r);
-        int* ba = bestAngle_.ptr<int>(r);
+        const std::uint16_t* s = map.ptr<std::uint16_t>(r);
+        float* b = best.ptr<float>(r);
+        int* ba = bestAngle.ptr<int>(r);
         for (int c = 0; c < box.width; ++c) {
           const float v = static_cast<float>(s[c] / k);
           if (v > b[c]) {
@@ -100,19 +138,19 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
   const float floorScore = static_cast<float>(minBoundary);
   for (int r = 0; r < box.height; ++r)
     for (int c = 0; c < box.width; ++c) {
-      const float v = best_.at<float>(r, c);
+      const float v = best.at<float>(r, c);
       if (v < floorScore) continue;
       bool isMax = true;
       for (int dr = -kNmsCells; dr <= kNmsCells && isMax; ++dr)
         for (int dc = -kNmsCells; dc <= kNmsCells && isMax; ++dc) {
           const int rr = r + dr, cc = c + dc;
           if ((!dr && !dc) || rr < 0 || cc < 0 || rr >= box.height || cc >= box.width) continue;
-          const float u = best_.at<float>(rr, cc);
+          const float u = best.at<float>(rr, cc);
           // Plateaus keep their first cell in scan order only.
           if (u > v || (u == v && (dr < 0 || (dr == 0 && dc < 0)))) isMax = false;
         }
       if (!isMax) continue;
-      int idx = bestAngle_.at<int>(r, c);
+      int idx = bestAngle.at<int>(r, c);
       size_t m = 0;
       while (idx >= angleCount[m]) idx -= angleCount[m++];
       const double coarseAngle = idx * models_[m].periodDeg / angleCount[m];

@@ -60,8 +60,9 @@ class SilhouetteSearch {
   double coarseStep_ = 4, fineStep_ = 2;
   contour::MatchRule rule_{1, false};
   // Scratch, reused between scenes.
-  cv::Mat gx_, gy_, codes_, dilated_, responses_, map_, best_, bestAngle_;
+  cv::Mat gx_, gy_, codes_, dilated_, responses_, map_, best_, bestAngle_;  // the last three grow only
   std::vector<contour::PlacedPoint> placed_;
+  std::vector<int> angleCount_;
 };
 
 }  // namespace pv::extract

@@ -26,6 +26,22 @@ constexpr double kNoiseFactor = 3;      // edge threshold >= this times the medi
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
 
 // Median gradient magnitude (sampled every 4th pixel of every 4th row; 1-level histogram).
+// ---- steady state without allocation: the top view's size follows the candidates, so its
+// Mats are views of buffers that only grow; sorts that must be stable are insertion sorts
+// (std::stable_sort takes a temporary buffer from the heap; the lists are short).
+
+cv::Mat grownView(cv::Mat& store, cv::Size size, int type) {
+  if (store.type() != type || store.cols < size.width || store.rows < size.height)
+    store.create(std::max(size.height, store.rows), std::max(size.width, store.cols), type);
+  return store(cv::Rect(0, 0, size.width, size.height));
+}
+
+template <class T, class Less>
+void insertionSort(std::vector<T>& v, Less less) {
+  for (size_t i = 1; i < v.size(); ++i)
+    for (size_t j = i; j > 0 && less(v[j], v[j - 1]); --j) std::swap(v[j], v[j - 1]);
+}
+
 double medianMagnitude(const cv::Mat& gx, const cv::Mat& gy, std::vector<int>& hist) {
   hist.assign(1024, 0);
   int n = 0;
@@ -128,6 +144,13 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   // Bounded so that a wild candidate cannot demand a huge image.
   top_.size = cv::Size(std::clamp(static_cast<int>((hi[0] - lo[0]) / top_.pxMm) + 1, 16, 4096),
                        std::clamp(static_cast<int>((hi[1] - lo[1]) / top_.pxMm) + 1, 16, 4096));
+  const cv::Size vs = top_.size, cs(vs.width / 2, vs.height / 2);
+  cv::Mat* views[] = {&mapx_, &mapy_, &view_, &gx_, &gy_, &codes_, &dilated_, &coarse_, &cgx_, &cgy_, &ccodes_,
+                      &cdilated_, &cresponses_};
+  const int types[] = {CV_32F, CV_32F, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U, CV_8U};
+  for (int i = 0; i < 13; ++i)
+    *views[i] = grownView(viewStores_[static_cast<size_t>(i)], i < 7 ? vs : i < 12 ? cs : cv::Size(cs.width, 8 * cs.height),
+                          types[i]);
   position::topViewMaps(top_, cam_, kMapStep, mapx_, mapy_, obj_, img_);
   cv::remap(gray8_, view_, mapx_, mapy_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
   contour::computeEdgeCodes(view_, static_cast<float>(params_.minContrast), true, gx_, gy_, codes_);
@@ -168,8 +191,9 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   angleAt_.resize(2 * steps + 1);
   for (int k = -steps; k <= steps; ++k) {
     contour::placeTemplate(coarseTmpl_, cand.rz + k * kCoarseStepDeg, 1.0, placed_);
-    contour::similarityMap(cresponses_, cdilated_.rows, placed_, window, map_);
-    cv::minMaxLoc(map_, nullptr, &angleBest_[k + steps], nullptr, &angleAt_[k + steps]);
+    cv::Mat map = grownView(map_, window.size(), CV_16UC1);
+    contour::similarityMap(cresponses_, cdilated_.rows, placed_, window, map);
+    cv::minMaxLoc(map, nullptr, &angleBest_[k + steps], nullptr, &angleAt_[k + steps]);
   }
   // The middle of the run of angles that reach the maximum (dilation makes S flat near it).
   const double best = *std::max_element(angleBest_.begin(), angleBest_.end());
@@ -303,7 +327,7 @@ void PositionStage::toDetection(const Candidate& c, const contour::Pose2& pose, 
 
 // Greedy by score within one model: a face that overlaps a better one of the same layer goes.
 void PositionStage::keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const {
-  std::stable_sort(objects.begin(), objects.end(), [](const Detection& a, const Detection& b) { return a.score > b.score; });
+  insertionSort(objects, [](const Detection& a, const Detection& b) { return a.score > b.score; });
   kept.clear();
   for (const Detection& d : objects) {
     const ModelConfig& m = models_[d.modelIndex];
@@ -329,7 +353,7 @@ void PositionStage::keepBest(std::vector<Detection>& objects, std::vector<Detect
 void PositionStage::resolveOverlaps(std::vector<Detection>& objects) {
   if (!params_.oneModelPerLayer || models_.size() < 2) {
     keepBest(objects, found_);
-    objects.swap(found_);
+    objects = found_;  // a copy, not a swap: each vector keeps its own capacity
     return;
   }
   double minHeight = 1e300;
@@ -357,7 +381,7 @@ void PositionStage::resolveOverlaps(std::vector<Detection>& objects) {
     result_.insert(result_.end(), best_.begin(), best_.end());
     i = j;
   }
-  objects.swap(result_);
+  objects = result_;  // a copy, not a swap: each vector keeps its own capacity
 }
 
 void PositionStage::orderForPicking(std::vector<Detection>& objects) const {
@@ -366,22 +390,23 @@ void PositionStage::orderForPicking(std::vector<Detection>& objects) const {
   for (const auto& m : models_) minHeight = std::min(minHeight, m.sizeMm[2]);
   std::sort(objects.begin(), objects.end(), [](const Detection& a, const Detection& b) { return a.z > b.z; });
   // Layer index per object: a new layer starts where the height drops by half a model height.
-  std::vector<std::pair<int, size_t>> keyed;
+  std::vector<std::pair<int, size_t>>& keyed = keyed_;
+  keyed.clear();
   int layer = 0;
   for (size_t i = 0; i < objects.size(); ++i) {
     if (i > 0 && objects[i - 1].z - objects[i].z > 0.5 * minHeight) ++layer;
     keyed.emplace_back(layer, i);
   }
-  std::vector<Detection> sorted;
-  sorted.reserve(objects.size());
-  std::stable_sort(keyed.begin(), keyed.end(), [&](const auto& a, const auto& b) {
+  std::vector<Detection>& sorted = sorted_;
+  sorted.clear();
+  insertionSort(keyed, [&](const auto& a, const auto& b) {
     if (a.first != b.first) return a.first < b.first;
     const Detection &da = objects[a.second], &db = objects[b.second];
     if (da.x + da.y != db.x + db.y) return da.x + da.y > db.x + db.y;
     return da.x > db.x;
   });
   for (const auto& k : keyed) sorted.push_back(objects[k.second]);
-  objects.swap(sorted);
+  objects = sorted;  // a copy, not a swap: each vector keeps its own capacity
 }
 
 }  // namespace pv

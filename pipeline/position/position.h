@@ -10,6 +10,8 @@
 // contour to the edges (contour::fitToEdges), x/y corrected along the viewing ray to the
 // candidate's own measured height.
 
+#include <array>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -79,6 +81,11 @@ class PositionStage {
   double edgeThreshold_ = 0;
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
   cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, map_;
+  // Steady state without allocation: the view-sized Mats above are views of these grow-only
+  // buffers (map_ grows in place); orderForPicking's scratch.
+  std::array<cv::Mat, 13> viewStores_;
+  mutable std::vector<std::pair<int, size_t>> keyed_;
+  mutable std::vector<Detection> sorted_;
 };
 
 }  // namespace pv

@@ -12,7 +12,9 @@ FramePool::FramePool(int size, cv::Size imageSize, int type) : slots_(static_cas
       s.right.create(imageSize, type);
       s.gray.create(imageSize, type);
     }
-    s.candidates.reserve(64);
+    // The depalletize job tries at most 64 candidates in each of its 4 rounds; a scene within
+    // these sizes allocates nothing, whichever slot it lands in.
+    s.candidates.reserve(256);
     s.objects.reserve(64);
     free_.push_back(i);
   }

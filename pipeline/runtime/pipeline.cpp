@@ -1,5 +1,7 @@
 #include "pipeline/runtime/pipeline.h"
 
+#include <pthread.h>
+
 #include <cstdio>
 #include <ctime>
 
@@ -26,6 +28,8 @@ std::int64_t wallNs() {
 
 constexpr auto kLoopTick = std::chrono::milliseconds(100);
 enum Thread { kLeftThread, kRightThread, kRangeThread, kExtractThread, kPositionThread };
+// Thread names (top -H, perf, the watchdog's log line); index = Thread.
+constexpr const char* kThreadNames[5] = {"pv-acq-left", "pv-acq-right", "pv-range", "pv-extract", "pv-position"};
 
 }  // namespace
 
@@ -89,8 +93,14 @@ Expected<void> Pipeline::start() {
   running_.store(true);
   started_.store(true);
   for (auto& h : heartbeats_) h.store(nowNs());
-  for (int i = 0; i < 2; ++i) workers_[i]->thread = std::thread([this, i] { cameraLoop(*workers_[i]); });
-  for (int i = 0; i < 3; ++i) stageThreads_[i] = std::thread([this, i] { stageLoop(i); });
+  for (int i = 0; i < 2; ++i) {
+    workers_[i]->thread = std::thread([this, i] { cameraLoop(*workers_[i]); });
+    pthread_setname_np(workers_[i]->thread.native_handle(), kThreadNames[i]);
+  }
+  for (int i = 0; i < 3; ++i) {
+    stageThreads_[i] = std::thread([this, i] { stageLoop(i); });
+    pthread_setname_np(stageThreads_[i].native_handle(), kThreadNames[2 + i]);
+  }
   return {};
 }
 
@@ -115,11 +125,14 @@ void Pipeline::stop() {
 void Pipeline::beat(int thread) { heartbeats_[thread].store(nowNs(), std::memory_order_relaxed); }
 
 bool Pipeline::healthy(std::chrono::milliseconds window) const {
-  if (!running_.load()) return false;
+  return running_.load() && stalledThread(window) == nullptr;
+}
+
+const char* Pipeline::stalledThread(std::chrono::milliseconds window) const {
   const std::int64_t oldest = nowNs() - std::chrono::duration_cast<std::chrono::nanoseconds>(window).count();
-  for (const auto& h : heartbeats_)
-    if (h.load(std::memory_order_relaxed) < oldest) return false;
-  return true;
+  for (int i = 0; i < 5; ++i)
+    if (heartbeats_[i].load(std::memory_order_relaxed) < oldest) return kThreadNames[i];
+  return nullptr;
 }
 
 void Pipeline::setSettleTimes(int onMs, int offMs) {

@@ -15,6 +15,12 @@ foreach(t poses plc ur faults reload)
   set_tests_properties(daemon_${t} PROPERTIES FIXTURES_REQUIRED daemon_cell LABELS integration TIMEOUT 240)
 endforeach()
 
+# sd_notify protocol (READY, STATUS, WATCHDOG, STOPPING) on a unix datagram socket the test
+# owns; renders a small cell of its own.
+add_test(NAME daemon_watchdog
+  COMMAND ${CMAKE_COMMAND} -E env ${env} ${PV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_watchdog.py)
+set_tests_properties(daemon_watchdog PROPERTIES LABELS integration TIMEOUT 180)
+
 add_test(NAME daemon_systemd_unit
   COMMAND ${CMAKE_COMMAND} -E env PV_DAEMON=$<TARGET_FILE:pickvisiond>
           sh ${CMAKE_CURRENT_SOURCE_DIR}/test_systemd_unit.sh ${PROJECT_BINARY_DIR}/systemd/pickvisiond.service)

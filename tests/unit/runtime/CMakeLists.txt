@@ -1,8 +1,19 @@
 # Unit tests of runtime: queues, frame pool, result store, pipeline, replay camera, projector
-# client, the cell service; the no-allocation proof runs in its own binary (it replaces malloc).
+# client, the cell service; the no-allocation proofs run in binaries of their own (they
+# replace malloc: alloc_counter.cpp).
 pv_add_test(test_runtime
   SOURCES test_spsc_queue.cpp test_frame_pool.cpp test_pipeline.cpp test_replay_camera.cpp test_projector.cpp
           test_live_cell.cpp
   DEPS pv_daemon pv_runtime pv_io pv_drivers pv_scene)
 target_include_directories(test_runtime PRIVATE ${PROJECT_SOURCE_DIR})
-pv_add_test(test_runtime_no_allocation SOURCES test_no_allocation.cpp DEPS pv_runtime pv_io pv_drivers pv_scene)
+pv_add_test(test_runtime_no_allocation SOURCES test_no_allocation.cpp alloc_counter.cpp
+  DEPS pv_runtime pv_io pv_drivers pv_scene)
+# The real depalletizing stages on simulated scenes: 640x512 by default, 1280x1024 (the
+# simulator's default size) in the slow variant.
+pv_add_test(test_runtime_no_allocation_real SOURCES test_no_allocation_real.cpp alloc_counter.cpp
+  DEPS pv_runtime pv_io pv_drivers pv_scene pv_sim)
+pv_add_test(test_runtime_no_allocation_real_full SOURCES test_no_allocation_real.cpp alloc_counter.cpp
+  DEPS pv_runtime pv_io pv_drivers pv_scene pv_sim LABELS slow)
+target_compile_definitions(test_runtime_no_allocation_real_full PRIVATE PV_NOALLOC_WIDTH=1280)
+# dladdr names the pickvision function behind each allocation.
+set_target_properties(test_runtime_no_allocation_real test_runtime_no_allocation_real_full PROPERTIES ENABLE_EXPORTS ON)

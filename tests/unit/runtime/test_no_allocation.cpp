@@ -1,60 +1,17 @@
 // Proves that the live pipeline allocates nothing per scene in the steady state: every heap
-// allocation of the process (malloc and friends, which operator new and cv::Mat use) is
-// counted while N replayed scenes run through capture, pairing, the three stage threads
-// and the result store, after a warm-up that lets every buffer reach its size.
+// allocation of the process (malloc and friends, which operator new and cv::Mat use; see
+// alloc_counter.h) is counted while N replayed scenes run through capture, pairing, the three
+// stage threads and the result store, after a warm-up that lets every buffer reach its size.
+// The runtime alone, with stages that allocate nothing; test_no_allocation_real.cpp runs the
+// real depalletizing stages.
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cstdlib>
 
 #include "drivers/io/projector.h"
 #include "pipeline/runtime/pipeline.h"
+#include "tests/unit/runtime/alloc_counter.h"
 #include "tests/unit/runtime/scenes_fixture.h"
-
-extern "C" {
-void* __libc_malloc(size_t);
-void* __libc_calloc(size_t, size_t);
-void* __libc_realloc(void*, size_t);
-void* __libc_memalign(size_t, size_t);
-void __libc_free(void*);
-}
-
-namespace {
-std::atomic<bool> gCounting{false};
-std::atomic<long> gAllocations{0};
-inline void count() {
-  if (gCounting.load(std::memory_order_relaxed)) gAllocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-extern "C" {
-void* malloc(size_t n) {
-  count();
-  return __libc_malloc(n);
-}
-void* calloc(size_t n, size_t m) {
-  count();
-  return __libc_calloc(n, m);
-}
-void* realloc(void* p, size_t n) {
-  count();
-  return __libc_realloc(p, n);
-}
-void* memalign(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-void* aligned_alloc(size_t a, size_t n) {
-  count();
-  return __libc_memalign(a, n);
-}
-int posix_memalign(void** out, size_t a, size_t n) {
-  count();
-  *out = __libc_memalign(a, n);
-  return *out ? 0 : 12;  // ENOMEM
-}
-void free(void* p) { __libc_free(p); }
-}
 
 namespace pv {
 
@@ -91,18 +48,18 @@ TEST(NoAllocation, SteadyStateScenesAllocateNothing) {
     return true;
   };
   ASSERT_TRUE(runScenes(30)) << "warm-up: " << why;
-  gAllocations.store(0);
-  gCounting.store(true);
+  test::alloc::start();
   const bool ok = runScenes(200);
-  gCounting.store(false);
+  const long n = test::alloc::stop();
   ASSERT_TRUE(ok) << why;
-  EXPECT_EQ(gAllocations.load(), 0) << "heap allocations during 200 steady-state scenes";
+  EXPECT_EQ(n, 0) << "heap allocations during 200 steady-state scenes: " << test::alloc::describe();
   // The counter works: an allocation while counting is seen.
-  gCounting.store(true);
-  void* probe = std::malloc(64);
-  gCounting.store(false);
+  test::alloc::start();
+  void* (*volatile mallocFn)(size_t) = std::malloc;  // not elided with its free()
+  void* probe = mallocFn(64);
+  test::alloc::stop();
   std::free(probe);
-  EXPECT_EQ(gAllocations.load(), 1);
+  EXPECT_EQ(test::alloc::total(), 1);
   p.stop();
   std::filesystem::remove_all(dir);
 }
