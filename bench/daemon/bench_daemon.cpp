@@ -5,10 +5,13 @@
 //      computation), as a ratio;
 //   3. scenes per second with TRIGGERs back to back (pipelined stages);
 //   4. CPU time and RSS growth over many scenes with light stages on small images, so that
-//      10,000 scenes fit in a minute (the runtime is what is measured there, not recognition).
+//      10,000 scenes fit in a minute (the runtime is what is measured there, not recognition);
+//   5. with --real-memory-scenes N: RSS every N/10 scenes while the REAL stages of the cell run
+//      N scenes back to back (the replay loops over the cell's scenes; a cell rendered with
+//      `pickvision simulate --width 640` keeps 10,000 scenes within about 20 minutes).
 //
 // Usage: bench_daemon --config CELL.yaml --scenes DIR [--n 20] [--motion-ms 0,500,1500,3000]
-//                     [--memory-scenes 10000]
+//                     [--memory-scenes 10000] [--real-memory-scenes 10000] [--only-real-memory]
 #include <sys/resource.h>
 
 #include <cstdio>
@@ -85,6 +88,44 @@ void printStage(const char* name, const LatencyStats& l) {
               static_cast<unsigned long long>(l.count));
 }
 
+// 5. RSS while the real stages run `count` scenes back to back (TRIGGERs wait for a free slot).
+int realMemory(const std::filesystem::path& scenes, cv::Size size, const std::shared_ptr<SceneStages>& stages, int count) {
+  try {
+    Rig rig(scenes, size);
+    if (auto ok = rig.pipeline->start(); !ok) return std::fprintf(stderr, "%s\n", ok.error().message.c_str()), 1;
+    std::uint64_t last = 0;
+    for (int k = 0; k < 50; ++k) last = rig.trigger(stages).first;  // warm-up: every slot, every scene
+    rig.waitFor(last);
+    const long rss0 = rssKb();
+    const double cpu0 = cpuSeconds();
+    const auto t0 = Clock::now();
+    std::printf("\n5. %d scenes with the real stages, %dx%d, back to back\n  %8s %10s %10s %12s\n", count, size.width,
+                size.height, "scenes", "RSS kB", "growth kB", "elapsed s");
+    std::printf("  %8d %10ld %10ld %12.1f\n", 0, rss0, 0L, 0.0);
+    long rssMax = rss0;
+    const int every = std::max(1, count / 10);
+    for (int k = 1; k <= count; ++k) {
+      last = rig.trigger(stages).first;
+      if (k % every == 0 || k == count) {
+        rig.waitFor(last);
+        const long rss = rssKb();
+        rssMax = std::max(rssMax, rss);
+        std::printf("  %8d %10ld %10ld %12.1f\n", k, rss, rss - rss0, ms(Clock::now() - t0) / 1000);
+        std::fflush(stdout);
+      }
+    }
+    const PipelineStats st = rig.pipeline->stats();
+    std::printf("  completed %llu, failed %llu, dropped %llu; CPU %.1f ms per scene; RSS max growth %ld kB\n",
+                static_cast<unsigned long long>(st.completed), static_cast<unsigned long long>(st.failed),
+                static_cast<unsigned long long>(st.dropped), (cpuSeconds() - cpu0) * 1000 / count, rssMax - rss0);
+    rig.pipeline->stop();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,6 +138,10 @@ int main(int argc, char** argv) {
   app.add_option("--n", n, "scenes per measurement");
   app.add_option("--motion-ms", motions, "robot motion times between TRIGGER and GET")->delimiter(',');
   app.add_option("--memory-scenes", memoryScenes, "scenes of the memory-growth run");
+  int realMemoryScenes = 0;
+  bool onlyRealMemory = false;
+  app.add_option("--real-memory-scenes", realMemoryScenes, "scenes of the memory run with the real stages (0: none)");
+  app.add_flag("--only-real-memory", onlyRealMemory, "run only the memory run with the real stages");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);
 
@@ -109,6 +154,8 @@ int main(int argc, char** argv) {
   std::printf("pickvisiond pipeline benchmark, %u hardware threads, images %dx%d\n",
               std::thread::hardware_concurrency(), calib->imageSize.width, calib->imageSize.height);
 
+  if (realMemoryScenes > 0 && realMemory(scenes, calib->imageSize, *stages, realMemoryScenes) != 0) return 1;
+  if (onlyRealMemory) return 0;
   try {
     Rig rig(scenes, calib->imageSize);
     if (auto ok = rig.pipeline->start(); !ok) return std::fprintf(stderr, "%s\n", ok.error().message.c_str()), 1;

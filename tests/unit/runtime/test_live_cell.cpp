@@ -50,6 +50,9 @@ struct CellRig {
     PipelineOptions o;
     o.settleOnMs = o.settleOffMs = 0;
     o.checkPairSkew = false;
+    // Bounds, not timing: a loaded machine may leave a camera thread unscheduled for seconds.
+    o.frameTimeout = 30s;
+    o.slotWait = 30s;
     pipeline = std::make_unique<Pipeline>(std::move(*l), std::move(*r), *projector, results, o);
     snapshots = std::make_unique<SnapshotStore>(dir / "snapshots", 3, 1u << 30);
     gate = std::make_shared<GatedStages>("gated");
@@ -147,7 +150,12 @@ TEST(LiveCell, SnapshotsAreReplayableBundlesWithinTheLimits) {
   CellRig rig;
   ASSERT_TRUE(rig.started);
   for (int k = 0; k < 5; ++k) {
-    ASSERT_TRUE(rig.cell->trigger("default"));
+    auto id = rig.cell->trigger("default");
+    ASSERT_TRUE(id) << id.error().message;
+    // SNAPSHOT waits at most 5 s for the scene it saves; here the scene is awaited first
+    // (bounded), so a slow machine cannot turn that wait into a failure.
+    auto rec = rig.results.waitFor(*id, std::chrono::steady_clock::now() + 60s);
+    ASSERT_TRUE(rec && rec->sceneId == *id) << "scene " << *id << " was not computed within 60 s";
     auto path = rig.cell->snapshot("tag," + std::to_string(k), k % 2 == 1);
     ASSERT_TRUE(path) << path.error().message;
     auto b = loadSceneBundle(*path);

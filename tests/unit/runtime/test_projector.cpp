@@ -40,13 +40,17 @@ struct Module {
   std::vector<std::pair<int, bool>> switches;
 };
 
+// The response timeout only bounds a wait for a module that is there: generous, because the
+// module is a thread of this process and a loaded machine may not run it for a while (with
+// 300 ms a busy build machine made a present module look dead). The failure cases below fail
+// at once (connection refused, closed socket, exception reply) and do not wait for it.
 ProjectorConfig configFor(int port, int coil = 3) {
   ProjectorConfig c;
   c.enabled = true;
   c.host = "127.0.0.1";
   c.port = port;
   c.coil = coil;
-  c.timeoutMs = 300;
+  c.timeoutMs = 10000;
   c.reconnectMinMs = 10;
   c.reconnectMaxMs = 40;
   return c;
