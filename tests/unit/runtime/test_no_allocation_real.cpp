@@ -71,6 +71,9 @@ TEST(PV_NOALLOC_SUITE, DepalletizingScenesAllocateNothingOnceWarm) {
   auto stages = createDepalletizeStages(*cell, *calib, cell->jobs.front());
   ASSERT_TRUE(stages) << stages.error().message;
 
+  // PV_CV_THREADS=N runs OpenCV with N threads (cv::setNumThreads; 0 = in the calling thread)
+  // instead of its default, to see what its thread pool adds.
+  if (const char* t = std::getenv("PV_CV_THREADS")) cv::setNumThreads(std::atoi(t));
   auto l = createCamera("left", test::replayConfig(dir));
   auto r = createCamera("right", test::replayConfig(dir));
   auto projector = createVirtualProjector();
