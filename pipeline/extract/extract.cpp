@@ -104,14 +104,17 @@ Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, 
   }
   const cv::Size gridSize(grid_.cols, grid_.rows);
   height_ = grownView(heightStore_, gridSize, CV_32F);
+  meanHeight_ = grownView(meanStore_, gridSize, CV_32F);
+  count_ = grownView(countStore_, gridSize, CV_32S);
   scratch_ = grownView(scratchStore_, gridSize, CV_32F);
   mask_ = grownView(maskStore_, gridSize, CV_8U);
   morphTmp_ = grownView(morphStore_, gridSize, CV_8U);
   layerMaskOut_ = grownView(layerStore_, gridSize, CV_8U);
   extract::splatHeights(robotPoints, grid_, height_);
+  extract::splatMeanHeights(robotPoints, grid_, meanHeight_, count_);
   extract::fillHoles(height_, 2, 3, scratch_);
   const auto layer = extract::findTopLayer(height_, kHistBinMm, kLayerWindowMm, minSupportCells_, hist_);
-  if (!layer) {
+  if (!layer || layer->z < params_.minLayerZMm) {
     layerMaskOut_ = cv::Scalar::all(0);
     return {};
   }
@@ -133,7 +136,8 @@ void ExtractStage::faceCorners(const Candidate& c, double grow, std::array<cv::P
                             m.sizeMm[1] / grid_.cellMm * c.sizeScale + grow, out.data());
 }
 
-Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out) {
+Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out,
+                                             bool foundModelsOnly) {
   out.clear();
   if (!layerZ_) return layerMaskOut_.empty() ? fail(Errc::kState, "extractResidual before extract") : Expected<void>{};
   layerMaskOut_.copyTo(mask_);
@@ -149,7 +153,13 @@ Expected<void> ExtractStage::extractResidual(const std::vector<Candidate>& found
     cv::fillConvexPoly(mask_, poly.data(), 4, cv::Scalar(0));
   }
   open3x3(mask_, morphTmp_);
+  enabled_.assign(models_.size(), !foundModelsOnly || found.empty());
+  for (const Candidate& f : found)
+    if (f.modelIndex >= 0 && f.modelIndex < static_cast<int>(models_.size())) enabled_[f.modelIndex] = true;
+  search_.setEnabled(enabled_);
   resolveLayer(out);
+  enabled_.assign(models_.size(), true);
+  search_.setEnabled(enabled_);
   return {};
 }
 
@@ -214,7 +224,7 @@ void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
   }
 }
 
-// Median height of the cells of the inner part of a face (NaN-free cells only).
+// Median of the mean heights of the cells of the inner part of a face (cells with points only).
 double ExtractStage::faceHeight(double c, double r, double angleDeg, double w, double h) const {
   const double a = deg2rad(angleDeg), cs = std::cos(a), sn = std::sin(a);
   samples_.clear();
@@ -223,8 +233,8 @@ double ExtractStage::faceHeight(double c, double r, double angleDeg, double w, d
     for (int i = 0; i < nx; ++i) {
       const double x = (i + 0.5) * w / nx - w / 2, y = (j + 0.5) * h / ny - h / 2;
       const int cc = static_cast<int>(std::lround(c + x * cs - y * sn)), rr = static_cast<int>(std::lround(r + x * sn + y * cs));
-      if (cc < 0 || rr < 0 || cc >= height_.cols || rr >= height_.rows) continue;
-      const float z = height_.at<float>(rr, cc);
+      if (cc < 0 || rr < 0 || cc >= meanHeight_.cols || rr >= meanHeight_.rows) continue;
+      const float z = meanHeight_.at<float>(rr, cc);
       if (std::isfinite(z) && std::abs(z - *layerZ_) <= params_.layerToleranceMm) samples_.push_back(z);
     }
   if (samples_.empty()) return *layerZ_;

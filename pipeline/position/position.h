@@ -22,6 +22,7 @@
 #include "config/recognition_params.h"
 #include "pipeline/contour/contour.h"
 #include "pipeline/extract/extract.h"
+#include "pipeline/position/sides.h"
 #include "pipeline/position/top_view.h"
 #include "pipeline/scene.h"
 
@@ -76,9 +77,11 @@ class PositionStage {
   std::vector<Detection> found_, result_, best_, perModel_;
   std::vector<const Candidate*> order_, group_;
   std::vector<int> hist_;
-  std::vector<double> angleBest_;
+  std::vector<double> angleBest_, profile_, hits_;
+  std::array<position::SidePeaks, 4> peaks_;
   std::vector<cv::Point> angleAt_;
   double edgeThreshold_ = 0;
+  bool viewValid_ = false;  // top_ and its images belong to the scene being positioned
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
   cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, map_;
   // Steady state without allocation: the view-sized Mats above are views of these grow-only
