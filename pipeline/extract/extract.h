@@ -78,7 +78,8 @@ class ExtractStage {
   int minSupportCells_ = 1;
   extract::GridSpec grid_;
   std::optional<double> layerZ_;
-  cv::Mat robot_, height_, meanHeight_, count_, scratch_, mask_, layerMaskOut_;
+  cv::Mat robot_, height_, meanHeight_, count_, scratch_, mask_, layerMaskOut_, morphTmp_;  // grid-sized: views of the stores
+  cv::Mat heightStore_, meanStore_, countStore_, scratchStore_, maskStore_, layerStore_, morphStore_;  // grow only
   std::vector<int> hist_;
   std::vector<bool> enabled_;
   std::vector<extract::Hypothesis> hyps_;

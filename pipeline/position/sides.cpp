@@ -252,7 +252,8 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   if (std::abs(turn) < kMinRotationDeg) return r;
   contour::Pose2 turned = r.pose;
   turned.angleDeg += turn;
-  std::array<SidePeaks, 4> again;
+  // Scratch of this thread, not a local: its vectors keep their capacity scene after scene.
+  thread_local std::array<SidePeaks, 4> again;
   CaliperResult r2 = measureOnce(gx, gy, turned, w, h, p, profile, hits, again);
   if (r2.measured[0] + r2.measured[1] < r.measured[0] + r.measured[1]) return r;
   // Close to the edges now: the two halves of each side give the last tenths of a degree.
