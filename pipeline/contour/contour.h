@@ -97,6 +97,18 @@ void similarityMap(const cv::Mat& responses, int imageRows, std::span<const Plac
 void similarityMapRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const PlacedPoint> pts,
                       cv::Rect window, cv::Mat& out);
 
+// Bilinear sample of a CV_32F image at (x, y); false outside the interpolable area (the last
+// row and column have no right/lower neighbour).
+inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
+  if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = m.ptr<float>(y0) + x0;
+  const float* r1 = m.ptr<float>(y0 + 1) + x0;
+  v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+  return true;
+}
+
 // Sub-sample peak of three samples f(-1), f(0), f(1) with f(0) the maximum: the vertex of the
 // parabola through them, in [-0.5, 0.5]; 0 for a flat top.
 double parabolicPeak(double fm, double f0, double fp);

@@ -13,16 +13,6 @@ constexpr double kStepPx = 0.5;   // sampling step along the normal
 constexpr int kMaxSteps = 32;     // searchPx is clamped to kMaxSteps * kStepPx
 constexpr double kNearlyAsStrong = 0.5;
 
-inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
-  if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return false;
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0) + x0;
-  const float* r1 = m.ptr<float>(y0 + 1) + x0;
-  v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-  return true;
-}
-
 }  // namespace
 
 double findEdge(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, double nx, double ny,

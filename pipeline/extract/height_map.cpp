@@ -49,9 +49,11 @@ GridSpec makeGrid(cv::Point2d lo, cv::Point2d hi, double cellMm, double marginMm
   return g;
 }
 
-void splatHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& height) {
-  height.create(g.rows, g.cols, CV_32F);
-  height = cv::Scalar::all(std::numeric_limits<float>::quiet_NaN());  // setTo() allocates
+namespace {
+
+// Calls fn(row, col, z) for every valid point that falls in a cell of the grid.
+template <class Fn>
+void forEachPointInGrid(const cv::Mat& robot, const GridSpec& g, Fn&& fn) {
   for (int r = 0; r < robot.rows; ++r) {
     const cv::Vec3f* p = robot.ptr<cv::Vec3f>(r);
     for (int c = 0; c < robot.cols; ++c) {
@@ -59,10 +61,20 @@ void splatHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& height) {
       const int gc = static_cast<int>(std::floor((p[c][0] - g.x0) / g.cellMm));
       const int gr = static_cast<int>(std::floor((p[c][1] - g.y0) / g.cellMm));
       if (gc < 0 || gr < 0 || gc >= g.cols || gr >= g.rows) continue;
-      float& h = height.at<float>(gr, gc);
-      if (!(h >= p[c][2])) h = p[c][2];  // also replaces NaN
+      fn(gr, gc, p[c][2]);
     }
   }
+}
+
+}  // namespace
+
+void splatHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& height) {
+  height.create(g.rows, g.cols, CV_32F);
+  height = cv::Scalar::all(std::numeric_limits<float>::quiet_NaN());  // setTo() allocates
+  forEachPointInGrid(robot, g, [&](int gr, int gc, float z) {
+    float& h = height.at<float>(gr, gc);
+    if (!(h >= z)) h = z;  // also replaces NaN
+  });
 }
 
 void splatMeanHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& mean, cv::Mat& count) {
@@ -70,17 +82,10 @@ void splatMeanHeights(const cv::Mat& robot, const GridSpec& g, cv::Mat& mean, cv
   mean = cv::Scalar::all(0);  // setTo() allocates
   count.create(g.rows, g.cols, CV_32S);
   count = cv::Scalar::all(0);
-  for (int r = 0; r < robot.rows; ++r) {
-    const cv::Vec3f* p = robot.ptr<cv::Vec3f>(r);
-    for (int c = 0; c < robot.cols; ++c) {
-      if (!std::isfinite(p[c][2])) continue;
-      const int gc = static_cast<int>(std::floor((p[c][0] - g.x0) / g.cellMm));
-      const int gr = static_cast<int>(std::floor((p[c][1] - g.y0) / g.cellMm));
-      if (gc < 0 || gr < 0 || gc >= g.cols || gr >= g.rows) continue;
-      mean.at<float>(gr, gc) += p[c][2];
-      ++count.at<int>(gr, gc);
-    }
-  }
+  forEachPointInGrid(robot, g, [&](int gr, int gc, float z) {
+    mean.at<float>(gr, gc) += z;
+    ++count.at<int>(gr, gc);
+  });
   for (int r = 0; r < g.rows; ++r) {
     float* m = mean.ptr<float>(r);
     const int* n = count.ptr<int>(r);

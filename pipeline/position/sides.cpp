@@ -7,16 +7,6 @@
 namespace pv::position {
 namespace {
 
-inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
-  if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return false;
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0) + x0;
-  const float* r1 = m.ptr<float>(y0 + 1) + x0;
-  v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
-  return true;
-}
-
 constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
 
 // Side k of the rectangle in the image: its centre, outward normal o, direction t along it,
@@ -44,7 +34,7 @@ struct SideGeometry {
   double edge(const cv::Mat& gx, const cv::Mat& gy, double along, double t, const CaliperParams& p) const {
     const double x = cx + along * tx + t * ox, y = cy + along * ty + t * oy;
     double vx, vy;
-    if (!bilinear(gx, x, y, vx) || !bilinear(gy, x, y, vy)) return 0;
+    if (!contour::bilinear(gx, x, y, vx) || !contour::bilinear(gy, x, y, vy)) return 0;
     double g = vx * ex + vy * ey;
     if (p.ignorePolarity) g = std::abs(g);
     if (g < p.minMagnitude || g * g < 0.5 * (vx * vx + vy * vy)) return 0;
