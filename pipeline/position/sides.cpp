@@ -251,10 +251,10 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   if (std::abs(fine) >= kMinRotationDeg && std::abs(fine) < kTurnStepDeg) {
     turned = r2.pose;
     turned.angleDeg += fine;
-    std::array<SidePeaks, 4> last;
+    thread_local std::array<SidePeaks, 4> last;
     CaliperResult r3 = measureOnce(gx, gy, turned, w, h, p, profile, hits, last);
     if (r3.measured[0] + r3.measured[1] >= r2.measured[0] + r2.measured[1]) {
-      peaks = last;
+      peaks = last;  // copies into the caller's vectors, which keep their capacity
       return r3;
     }
   }
