@@ -32,6 +32,7 @@ PositionParams parsePositionParams(const MapReader& m) {
   p.polarity = pol == "bright" ? EdgePolarity::kBrightFace : pol == "dark" ? EdgePolarity::kDarkFace : EdgePolarity::kAny;
   p.maxOverlap = m.number("max_overlap", p.maxOverlap, 0.0, 1.0);
   p.oneModelPerLayer = m.boolean("one_model_per_layer", p.oneModelPerLayer);
+  p.threads = m.integer("threads", p.threads, 0, 64);
   m.finish();
   return p;
 }

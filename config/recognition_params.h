@@ -31,6 +31,7 @@ struct PositionParams {
   EdgePolarity polarity = EdgePolarity::kBrightFace;  // is the top face brighter or darker than its border
   double maxOverlap = 0.1;     // share of a face that may overlap a better detection
   bool oneModelPerLayer = true;  // a layer holds one model: the one that explains it best
+  int threads = 0;             // candidates positioned in parallel; 0: OpenCV's thread count
 };
 
 ExtractParams parseExtractParams(const MapReader& m);

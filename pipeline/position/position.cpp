@@ -1,6 +1,7 @@
 #include "pipeline/position/position.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -75,6 +76,8 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.cam_.centreInRobot = cv::Point3d(calib.cameraToRobot(0, 3), calib.cameraToRobot(1, 3), calib.cameraToRobot(2, 3));
   s.models_ = models;
   s.params_ = params;
+  s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
+  for (Worker& w : s.workers_) w.caliper.reserve(position::CaliperParams{});
   s.rule_ = contour::MatchRule{1, params.polarity == EdgePolarity::kAny};
   // Templates have outward normals (a face darker than its border); a bright face flips them.
   s.flipNormals_ = params.polarity == EdgePolarity::kBrightFace;
@@ -118,14 +121,47 @@ Expected<void> PositionStage::positionMore(const cv::Mat& gray, const std::vecto
     const double z0 = order_[i]->z;
     while (i < order_.size() && z0 - order_[i]->z <= kSameLayerMm) group_.push_back(order_[i++]);
     prepareView(group_);
-    for (const Candidate* c : group_) {
-      Detection d;
-      if (positionOne(*c, d)) inOut.push_back(d);
-    }
+    positionGroup();
+    for (size_t k = 0; k < group_.size(); ++k)
+      if (slotOk_[k]) inOut.push_back(slots_[k]);
   }
   resolveOverlaps(inOut);
   orderForPicking(inOut);
   return {};
+}
+
+// The candidates of group_ on the prepared view, on up to workers_.size() threads: each
+// thread takes the next candidate and writes its own slot, so the result does not depend on
+// the scheduling. Everything but a worker's scratch is only read. (A loop body object, not a
+// lambda: std::function would take the lambda's captures from the heap on every call.)
+class PositionStage::GroupLoop : public cv::ParallelLoopBody {
+ public:
+  explicit GroupLoop(PositionStage& stage) : stage_(stage) {}
+  void operator()(const cv::Range& r) const override {
+    const size_t n = stage_.group_.size();
+    for (int wi = r.start; wi < r.end; ++wi)
+      for (size_t k = next_++; k < n; k = next_++)
+        stage_.slotOk_[k] = stage_.positionOne(stage_.workers_[static_cast<size_t>(wi)], *stage_.group_[k],
+                                               stage_.slots_[k])
+                                ? 1
+                                : 0;
+  }
+
+ private:
+  PositionStage& stage_;
+  mutable std::atomic<size_t> next_{0};
+};
+
+void PositionStage::positionGroup() {
+  const size_t n = group_.size();
+  if (slots_.size() < n) slots_.resize(n);
+  slotOk_.assign(n, 0);
+  const GroupLoop loop(*this);
+  const int threads = static_cast<int>(std::min(workers_.size(), n));
+  if (threads > 1)
+    cv::parallel_for_(cv::Range(0, threads), loop, threads);
+  else
+    loop(cv::Range(0, 1));
 }
 
 void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
@@ -177,7 +213,7 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   contour::computeResponses(cdilated_, rule_, cresponses_);
 }
 
-bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
+bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out) const {
   const ModelConfig& m = models_[cand.modelIndex];
   const double px = top_.pxMm;
   auto makeTemplate = [&](double unitMm, double spacingPx, std::vector<contour::ContourPoint>& t) {
@@ -189,44 +225,44 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
         p.code = contour::directionCode(p.nx, p.ny);
       }
   };
-  makeTemplate(2 * px, 2.0, coarseTmpl_);
-  makeTemplate(px, 2.0, fineTmpl_);
+  makeTemplate(2 * px, 2.0, w.coarseTmpl);
+  makeTemplate(px, 2.0, w.fineTmpl);
   // Coarse: S over the whole window at half resolution.
   const cv::Point2d at = top_.toPixel(cand.x, cand.y);
   const int half = static_cast<int>(std::ceil(params_.searchMm / (2 * px)));
   const cv::Rect window(static_cast<int>(std::lround(at.x / 2)) - half, static_cast<int>(std::lround(at.y / 2)) - half,
                         2 * half + 1, 2 * half + 1);
   const int steps = static_cast<int>(std::ceil(params_.searchDeg / kCoarseStepDeg));
-  angleBest_.resize(2 * steps + 1);
-  angleAt_.resize(2 * steps + 1);
+  w.angleBest.resize(2 * steps + 1);
+  w.angleAt.resize(2 * steps + 1);
   for (int k = -steps; k <= steps; ++k) {
-    contour::placeTemplate(coarseTmpl_, cand.rz + k * kCoarseStepDeg, 1.0, placed_);
-    cv::Mat map = grownView(map_, window.size(), CV_16UC1);
-    contour::similarityMap(cresponses_, cdilated_.rows, placed_, window, map);
-    cv::minMaxLoc(map, nullptr, &angleBest_[k + steps], nullptr, &angleAt_[k + steps]);
+    contour::placeTemplate(w.coarseTmpl, cand.rz + k * kCoarseStepDeg, 1.0, w.placed);
+    cv::Mat map = grownView(w.map, window.size(), CV_16UC1);
+    contour::similarityMap(cresponses_, cdilated_.rows, w.placed, window, map);
+    cv::minMaxLoc(map, nullptr, &w.angleBest[k + steps], nullptr, &w.angleAt[k + steps]);
   }
   // The middle of the run of angles that reach the maximum (dilation makes S flat near it).
-  const double best = *std::max_element(angleBest_.begin(), angleBest_.end());
+  const double best = *std::max_element(w.angleBest.begin(), w.angleBest.end());
   int first = 0;
-  while (angleBest_[first] < best) ++first;
+  while (w.angleBest[first] < best) ++first;
   int last = first;
-  while (last + 1 < static_cast<int>(angleBest_.size()) && angleBest_[last + 1] >= best) ++last;
+  while (last + 1 < static_cast<int>(w.angleBest.size()) && w.angleBest[last + 1] >= best) ++last;
   const int mid = (first + last) / 2;
   const double bestAngle = cand.rz + (mid - steps) * kCoarseStepDeg;
-  const cv::Point bestAt = angleAt_[mid] + window.tl();
+  const cv::Point bestAt = w.angleAt[mid] + window.tl();
   if (best <= 0) return false;
   // True/false is decided at the coarse level, where area averaging has halved the noise.
-  const double score = best / static_cast<double>(coarseTmpl_.size());
+  const double score = best / static_cast<double>(w.coarseTmpl.size());
   if (score < params_.minScore) return false;
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
   for (double da = -kCoarseStepDeg; da <= kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
-    contour::placeTemplate(fineTmpl_, bestAngle + da, 1.0, placed_);
+    contour::placeTemplate(w.fineTmpl, bestAngle + da, 1.0, w.placed);
     for (int dy = -kFineShiftPx - 1; dy <= kFineShiftPx; ++dy)
       for (int dx = -kFineShiftPx - 1; dx <= kFineShiftPx; ++dx) {
         const int x = 2 * bestAt.x + dx, y = 2 * bestAt.y + dy;  // coarse pixel -> its fine block
-        const int s = contour::similarityRef(dilated_, rule_, placed_, x, y);
+        const int s = contour::similarityRef(dilated_, rule_, w.placed, x, y);
         if (s > fineBest) {
           fineBest = s;
           sx = sy = sa = 0;
@@ -252,15 +288,15 @@ bool PositionStage::positionOne(const Candidate& cand, Detection& out) {
   cp.ignorePolarity = fp.ignorePolarity;
   cp.brightFace = params_.polarity != EdgePolarity::kDarkFace;
   const position::CaliperResult sides =
-      position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, profile_, hits_, peaks_);
+      position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along most of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport) return false;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
   // beside a weak side pull it again. Otherwise the fit refines what S found.
   if (!sides.measured[0] || !sides.measured[1]) {
-    const contour::FitResult fit = contour::fitToEdges(gx_, gy_, fineTmpl_, pose, 1.0, fp);
-    if (fit.inliers >= static_cast<int>(0.4 * fineTmpl_.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
+    const contour::FitResult fit = contour::fitToEdges(gx_, gy_, w.fineTmpl, pose, 1.0, fp);
+    if (fit.inliers >= static_cast<int>(0.4 * w.fineTmpl.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
         std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
       pose = fit.pose;
   }

@@ -28,8 +28,10 @@
 
 namespace pv {
 
-// One instance per thread; position() allocates nothing in steady state beyond growth of its
-// buffers. Detection::modelIndex is the index into the models given to create().
+// One instance per calling thread; the candidates of a layer are positioned on up to
+// `position.threads` threads of OpenCV's pool. position() allocates nothing in steady state
+// beyond growth of its buffers. Detection::modelIndex is the index into the models given to
+// create().
 class PositionStage {
  public:
   // Errors: Errc::kConfig when no model is given, Errc::kCalibration for an invalid calibration.
@@ -56,7 +58,18 @@ class PositionStage {
   PositionStage() = default;
   Expected<void> prepareGray(const cv::Mat& gray);
   void prepareView(const std::vector<const Candidate*>& group);
-  bool positionOne(const Candidate& c, Detection& out);
+  // Scratch of one positioning thread.
+  struct Worker {
+    std::vector<contour::ContourPoint> fineTmpl, coarseTmpl;
+    std::vector<contour::PlacedPoint> placed;
+    std::vector<double> angleBest;
+    position::CaliperScratch caliper;
+    std::vector<cv::Point> angleAt;
+    cv::Mat map;  // grows in place
+  };
+  class GroupLoop;
+  void positionGroup();
+  bool positionOne(Worker& w, const Candidate& c, Detection& out) const;
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
   void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const;
@@ -70,22 +83,20 @@ class PositionStage {
   contour::MatchRule rule_;
   bool flipNormals_ = false;
   position::TopView top_;
-  std::vector<contour::ContourPoint> fineTmpl_, coarseTmpl_;
-  std::vector<contour::PlacedPoint> placed_;
+  std::vector<Worker> workers_;
+  std::vector<Detection> slots_;  // per candidate of a group; slotOk_ says which are true
+  std::vector<char> slotOk_;
   std::vector<cv::Point3d> obj_;
   std::vector<cv::Point2d> img_;
   std::vector<Detection> found_, result_, best_, perModel_;
   std::vector<const Candidate*> order_, group_;
   std::vector<int> hist_;
-  std::vector<double> angleBest_, profile_, hits_;
-  std::array<position::SidePeaks, 4> peaks_;
-  std::vector<cv::Point> angleAt_;
   double edgeThreshold_ = 0;
   bool viewValid_ = false;  // top_ and its images belong to the scene being positioned
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
-  cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, map_;
+  cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_;
   // Steady state without allocation: the view-sized Mats above are views of these grow-only
-  // buffers (map_ grows in place); orderForPicking's scratch.
+  // buffers (each worker's map grows in place); orderForPicking's scratch.
   std::array<cv::Mat, 13> viewStores_;
   mutable std::vector<std::pair<int, size_t>> keyed_;
   mutable std::vector<Detection> sorted_;

@@ -230,9 +230,21 @@ constexpr double kMinRotationDeg = 0.02;
 
 }  // namespace
 
+void CaliperScratch::reserve(const CaliperParams& params) {
+  const size_t samples = 2 * static_cast<size_t>(std::max(1L, std::lround(params.rangePx / params.stepPx))) + 1;
+  profile.reserve(samples);
+  hits.reserve(samples);
+  for (auto* set : {&peaks, &again, &last})
+    for (SidePeaks& s : *set) {
+      s.offsets.reserve(samples);  // at most one peak per sample
+      s.strengths.reserve(samples);
+    }
+}
+
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
-                               const CaliperParams& p, std::vector<double>& profile, std::vector<double>& hits,
-                               std::array<SidePeaks, 4>& peaks) {
+                               const CaliperParams& p, CaliperScratch& sc) {
+  std::vector<double>&profile = sc.profile, &hits = sc.hits;
+  std::array<SidePeaks, 4>& peaks = sc.peaks;
   CaliperResult r = measureOnce(gx, gy, pose, w, h, p, profile, hits, peaks);
   if (!r.measured[0] && !r.measured[1]) return r;
   // The angle of the similarity search is good to a degree or two: a side of 300 px then
@@ -242,8 +254,7 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   if (std::abs(turn) < kMinRotationDeg) return r;
   contour::Pose2 turned = r.pose;
   turned.angleDeg += turn;
-  // Scratch of this thread, not a local: its vectors keep their capacity scene after scene.
-  thread_local std::array<SidePeaks, 4> again;
+  std::array<SidePeaks, 4>& again = sc.again;
   CaliperResult r2 = measureOnce(gx, gy, turned, w, h, p, profile, hits, again);
   if (r2.measured[0] + r2.measured[1] < r.measured[0] + r.measured[1]) return r;
   // Close to the edges now: the two halves of each side give the last tenths of a degree.
@@ -251,10 +262,10 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   if (std::abs(fine) >= kMinRotationDeg && std::abs(fine) < kTurnStepDeg) {
     turned = r2.pose;
     turned.angleDeg += fine;
-    thread_local std::array<SidePeaks, 4> last;
+    std::array<SidePeaks, 4>& last = sc.last;
     CaliperResult r3 = measureOnce(gx, gy, turned, w, h, p, profile, hits, last);
     if (r3.measured[0] + r3.measured[1] >= r2.measured[0] + r2.measured[1]) {
-      peaks = last;  // copies into the caller's vectors, which keep their capacity
+      peaks = last;  // copies into vectors that keep their capacity
       return r3;
     }
   }

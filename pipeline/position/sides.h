@@ -40,6 +40,15 @@ struct SidePeaks {
   std::vector<double> strengths;  // mean gradient across the side at each
 };
 
+// Buffers of measureRectangle, reused from call to call (one per thread that measures):
+// profile and hits of one side, and the peaks of the three measurements it makes.
+struct CaliperScratch {
+  std::vector<double> profile, hits;
+  std::array<SidePeaks, 4> peaks, again, last;  // peaks: those of the final measurement
+  // Sized for params once, so that no call grows them.
+  void reserve(const CaliperParams& params);
+};
+
 struct CaliperResult {
   contour::Pose2 pose;          // centre and angle of the measured face
   double width = 0, height = 0; // measured size, pixels
@@ -74,9 +83,8 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 // the nominal size; an axis with no such pair keeps the predicted sides (measured = false).
 // Then the angle: the rectangle turned to where its measured sides are sharpest (+-3
 // degrees), measured again, and turned by the tilt its sides' halves still show (the last
-// tenths of a degree). peaks: those of the final measurement.
+// tenths of a degree). scratch.peaks: the peaks of the final measurement.
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
-                               const CaliperParams& params, std::vector<double>& profile,
-                               std::vector<double>& hits, std::array<SidePeaks, 4>& peaks);
+                               const CaliperParams& params, CaliperScratch& scratch);
 
 }  // namespace pv::position

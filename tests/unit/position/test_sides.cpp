@@ -72,12 +72,11 @@ TEST(Caliper, MeasuresTheFaceNotTheBrighterLineBesideIt) {
   const double w = s.x1 - s.x0, h = s.y1 - s.y0;
   const contour::Pose2 truth{(s.x0 + s.x1) / 2, (s.y0 + s.y1) / 2, 0};
   CaliperParams p;
-  std::vector<double> profile, hits;
-  std::array<SidePeaks, 4> peaks;
+  CaliperScratch sc;
   // Predicted between the face's right edge and the line: both are within reach of side 0,
   // and the line's outer flank (its bright side towards the face) is the stronger edge.
-  const CaliperResult r = measureRectangle(gx, gy, {truth.x + 2.5, truth.y - 1.5, 0}, w, h, p, profile, hits, peaks);
-  ASSERT_GE(peaks[0].offsets.size(), 1u);
+  const CaliperResult r = measureRectangle(gx, gy, {truth.x + 2.5, truth.y - 1.5, 0}, w, h, p, sc);
+  ASSERT_GE(sc.peaks[0].offsets.size(), 1u);
   EXPECT_TRUE(r.measured[0] && r.measured[1]);
   EXPECT_NEAR(r.pose.x, truth.x, 0.2);
   EXPECT_NEAR(r.pose.y, truth.y, 0.2);
@@ -101,9 +100,8 @@ TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
   cv::Mat gx, gy;
   gradients(img, gx, gy);
   CaliperParams p;
-  std::vector<double> profile, hits;
-  std::array<SidePeaks, 4> peaks;
-  const CaliperResult r = measureRectangle(gx, gy, {212.0, 178.5, a}, w, h, p, profile, hits, peaks);
+  CaliperScratch sc;
+  const CaliperResult r = measureRectangle(gx, gy, {212.0, 178.5, a}, w, h, p, sc);
   EXPECT_TRUE(r.measured[0] && r.measured[1]);
   EXPECT_NEAR(r.pose.x, 210.0, 0.25);
   EXPECT_NEAR(r.pose.y, 180.0, 0.25);
@@ -111,7 +109,7 @@ TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
   // Predicted a degree off: the long sides lean across their edges by 3 px end to end; the
   // caliper turns the face back by what its sides say.
   for (double off : {-1.0, 1.0}) {
-    const CaliperResult t = measureRectangle(gx, gy, {211.0, 179.0, a + off}, w, h, p, profile, hits, peaks);
+    const CaliperResult t = measureRectangle(gx, gy, {211.0, 179.0, a + off}, w, h, p, sc);
     EXPECT_TRUE(t.measured[0] && t.measured[1]) << off;
     EXPECT_NEAR(t.pose.angleDeg, a, 0.1) << off;
     EXPECT_NEAR(t.pose.x, 210.0, 0.25) << off;
@@ -125,9 +123,8 @@ TEST(Caliper, PartOfABiggerFaceHasASideWithoutSupport) {
   gradients(render(s), gx, gy);
   const double w = 120, h = s.y1 - s.y0;
   CaliperParams p;
-  std::vector<double> profile, hits;
-  std::array<SidePeaks, 4> peaks;
-  const CaliperResult r = measureRectangle(gx, gy, {s.x0 + w / 2, (s.y0 + s.y1) / 2, 0}, w, h, p, profile, hits, peaks);
+  CaliperScratch sc;
+  const CaliperResult r = measureRectangle(gx, gy, {s.x0 + w / 2, (s.y0 + s.y1) / 2, 0}, w, h, p, sc);
   EXPECT_FALSE(r.measured[0]);  // no pair of edges 120 px apart along x
   EXPECT_TRUE(r.measured[1]);
   EXPECT_LT(r.support[0], 0.05);  // its right side crosses the face

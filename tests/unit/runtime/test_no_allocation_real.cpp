@@ -46,6 +46,7 @@ using namespace std::chrono_literals;
 
 constexpr int kScenes = 4;
 constexpr int kPasses = 2;
+constexpr int kPoolSize = 4;
 
 // What a scene's record said, kept without allocating inside the counted window.
 struct Seen {
@@ -79,7 +80,7 @@ TEST(PV_NOALLOC_SUITE, DepalletizingScenesAllocateNothingOnceWarm) {
   auto projector = createVirtualProjector();
   ResultStore results;
   PipelineOptions o;
-  o.poolSize = 4;
+  o.poolSize = kPoolSize;
   o.imageSize = calib->imageSize;
   o.settleOnMs = 0;
   o.settleOffMs = 0;
@@ -105,6 +106,17 @@ TEST(PV_NOALLOC_SUITE, DepalletizingScenesAllocateNothingOnceWarm) {
     return true;
   };
   for (int pass = 0; pass < kPasses; ++pass) ASSERT_TRUE(runPass()) << "warm-up: " << why;
+  // Every slot of the pool once: scenes one at a time may keep cycling through a few of them,
+  // and a slot's buffers are sized on its first scene. Back-to-back triggers take them all.
+  {
+    std::array<std::uint64_t, kPoolSize> ids{};
+    for (auto& id : ids) {
+      auto got = p.capture(*stages);
+      ASSERT_TRUE(got) << "warm-up of the pool: capture failed";
+      id = *got;
+    }
+    for (auto id : ids) ASSERT_TRUE(results.waitFor(id, std::chrono::steady_clock::now() + 300s));
+  }
 
   const bool backtraces = std::getenv("PV_ALLOC_BACKTRACE") != nullptr;
   test::alloc::start(backtraces, true);
