@@ -84,6 +84,17 @@ void expectFound(const std::vector<Candidate>& cands, const std::vector<Box>& bo
   }
 }
 
+// The candidates of a 400x300x200 stage for the cloud; every box must be among them.
+std::vector<Candidate> extractAllOf(const Cloud& c) {
+  cv::Point2d lo, hi;
+  const cv::Mat pts = makeCloud(c, lo, hi);
+  ExtractStage stage = makeStage(400, 300, 200);
+  std::vector<Candidate> cands;
+  EXPECT_TRUE(stage.extractFromRobotPoints(pts, lo, hi, cands));
+  expectFound(cands, c.boxes);
+  return cands;
+}
+
 TEST(HeightMap, TopLayerIgnoresSparseOutliersAbove) {
   cv::Mat h(50, 50, CV_32F, cv::Scalar(100));
   h(cv::Rect(10, 10, 20, 20)).setTo(400);
@@ -136,12 +147,7 @@ TEST(Extract, FindsRotatedBoxesWithGapsAndHoles) {
   c.holeRatio = 0.15;
   c.noiseMm = 4;
   c.boxes = {{-300, -180, 7, 344}, {120, -170, -5, 344}, {-250, 200, 88, 344}, {250, 180, 33, 344}};
-  cv::Point2d lo, hi;
-  const cv::Mat pts = makeCloud(c, lo, hi);
-  ExtractStage stage = makeStage(400, 300, 200);
-  std::vector<Candidate> cands;
-  ASSERT_TRUE(stage.extractFromRobotPoints(pts, lo, hi, cands));
-  expectFound(cands, c.boxes);
+  extractAllOf(c);
 }
 
 TEST(Extract, PartialTopLayerYieldsOnlyItsBoxes) {
@@ -175,13 +181,7 @@ TEST(Extract, CandidateHeightIsTheSurfaceNotItsNoisiestPoint) {
   // above the surface by about the noise; the face's height must not.
   Cloud c;
   c.boxes = {{-300, 0, 0, 644}, {250, 50, 15, 644}};
-  cv::Point2d lo, hi;
-  const cv::Mat pts = makeCloud(c, lo, hi);
-  ExtractStage stage = makeStage(400, 300, 200);
-  std::vector<Candidate> cands;
-  ASSERT_TRUE(stage.extractFromRobotPoints(pts, lo, hi, cands));
-  expectFound(cands, c.boxes);
-  for (const Candidate& k : cands)
+  for (const Candidate& k : extractAllOf(c))
     if (!k.alternative) EXPECT_NEAR(k.z, 644, 0.5) << k.x << ", " << k.y;
 }
 
