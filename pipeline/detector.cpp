@@ -12,11 +12,11 @@ namespace {
 constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
 constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a layer
 constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
-constexpr double kRepeatShare = 0.3;      // a proposal this close (share of the face's width) ...
+constexpr double kRepeatShare = 0.3;      // a proposal this close to a known face (share of its width),
+constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate,
+constexpr double kRepeatDeg = 20;         // and this similar in angle repeats it
 constexpr double kProposalOverlap = 0.2;  // share of a proposal that may overlap found faces ...
 constexpr double kSolidScore = 0.95;      // ... of at least this positioning score
-constexpr double kTriedRadiusMm = 10;     // a proposal this close to a tried candidate repeats it
-constexpr double kRepeatDeg = 20;         // ... and this similar in angle repeats a known face
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();

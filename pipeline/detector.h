@@ -5,8 +5,9 @@
 // After the first positioning, the part of the top layer that no confirmed object explains
 // is searched again (ExtractStage::extractResidual, then PositionStage::positionMore): boxes
 // inside a blob of touching boxes have no boundary of their own in the range image until
-// their neighbours are known. A daemon that runs the stages on separate threads gets the
-// same result by running those two calls on the positioning thread.
+// their neighbours are known. Then each confirmed face proposes the faces next to it
+// (growFromNeighbours), which finds the inner boxes of dense layers that have no boundary of
+// their own in the range image at all. The daemon runs recognize() on its positioning thread.
 
 #include <filesystem>
 #include <memory>

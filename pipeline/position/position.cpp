@@ -27,7 +27,6 @@ constexpr double kNoiseFactor = 3;      // edge threshold >= this times the medi
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
 
-// Median gradient magnitude (sampled every 4th pixel of every 4th row; 1-level histogram).
 // ---- steady state without allocation: the top view's size follows the candidates, so its
 // Mats are views of buffers that only grow; sorts that must be stable are insertion sorts
 // (std::stable_sort takes a temporary buffer from the heap; the lists are short).
@@ -44,6 +43,7 @@ void insertionSort(std::vector<T>& v, Less less) {
     for (size_t j = i; j > 0 && less(v[j], v[j - 1]); --j) std::swap(v[j], v[j - 1]);
 }
 
+// Median gradient magnitude (sampled every 4th pixel of every 4th row; 1-level histogram).
 double medianMagnitude(const cv::Mat& gx, const cv::Mat& gy, std::vector<int>& hist) {
   hist.assign(1024, 0);
   int n = 0;
@@ -282,14 +282,14 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   fp.fitSize = true;  // boxes vary in size by about 1 %: fit the sides, not the nominal outline
   fp.ignorePolarity = params_.polarity == EdgePolarity::kAny;
   fp.searchPx = 3;
-  // The sides measured as pairs first: the fit then only refines edges already chosen.
+  // The sides measured as pairs (pipeline/position/sides.h).
   position::CaliperParams cp;
   cp.minMagnitude = fp.minMagnitude;
   cp.ignorePolarity = fp.ignorePolarity;
   cp.brightFace = params_.polarity != EdgePolarity::kDarkFace;
   const position::CaliperResult sides =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
-  // Every side of a true face is an edge along most of its length.
+  // Every side of a true face is an edge along a good part of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport) return false;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
