@@ -180,6 +180,7 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
           if (repeats(n, found_, wide) || repeats(n, out, wide) || repeats(n, tried_, kTriedRadiusMm) ||
               overlapsFound(n))
             continue;
+          n.z = extract_.measureHeight(n);  // its own height, not its neighbour's
           out.push_back(n);
         }
       }

@@ -224,6 +224,13 @@ void ExtractStage::resolveLayer(std::vector<Candidate>& out) {
   }
 }
 
+double ExtractStage::measureHeight(const Candidate& c) const {
+  if (!layerZ_ || c.modelIndex < 0 || c.modelIndex >= static_cast<int>(models_.size())) return c.z;
+  const ModelConfig& m = models_[c.modelIndex];
+  const cv::Point2d at = grid_.toCell(c.x, c.y);
+  return faceHeight(at.x, at.y, c.rz, 0.8 * m.sizeMm[0] / grid_.cellMm, 0.8 * m.sizeMm[1] / grid_.cellMm);
+}
+
 // Median of the mean heights of the cells of the inner part of a face (cells with points only).
 double ExtractStage::faceHeight(double c, double r, double angleDeg, double w, double h) const {
   const double a = deg2rad(angleDeg), cs = std::cos(a), sn = std::sin(a);

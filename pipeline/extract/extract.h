@@ -58,6 +58,10 @@ class ExtractStage {
   Expected<void> extractResidual(const std::vector<Candidate>& found, std::vector<Candidate>& out,
                                  bool foundModelsOnly = false);
 
+  // After an extraction: the height of the face of `c` (its model, x, y, rz) measured like a
+  // candidate's (median over its inner 80 %); the layer's height where no range data lies.
+  double measureHeight(const Candidate& c) const;
+
   // What the last call saw, for tests, overlays and statistics.
   const extract::GridSpec& grid() const { return grid_; }
   const cv::Mat& heightMap() const { return height_; }
