@@ -24,11 +24,11 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm) const {
+bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg) const {
   const ModelConfig& m = models_[c.modelIndex];
   for (const Candidate& f : faces)
     if (f.modelIndex == c.modelIndex && std::hypot(f.x - c.x, f.y - c.y) < radiusMm &&
-        angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < kRepeatDeg)
+        angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < deg)
       return true;
   return false;
 }
@@ -123,13 +123,8 @@ Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray,
     if (auto ok = extract_.extractResidual(found_, candidates_, oneModelPerLayer_); !ok) return ok;
     result.timing.extractMs += msSince(t);
     // A candidate that repeats one already positioned in this scene would give the same answer.
-    std::erase_if(candidates_, [&](const Candidate& c) {
-      for (const Candidate& o : tried_)
-        if (o.modelIndex == c.modelIndex && std::hypot(o.x - c.x, o.y - c.y) < kSameCandidateMm &&
-            std::abs(wrapAngleDeg(o.rz - c.rz, 180.0)) < kSameCandidateDeg)
-          return true;
-      return false;
-    });
+    std::erase_if(candidates_,
+                  [&](const Candidate& c) { return repeats(c, tried_, kSameCandidateMm, kSameCandidateDeg); });
     if (candidates_.empty()) break;
     tried_.insert(tried_.end(), candidates_.begin(), candidates_.end());
     result.candidates += static_cast<int>(candidates_.size());
@@ -163,8 +158,11 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
         const bool alongX = side % 2 == 0;
         const double sign = side < 2 ? 1.0 : -1.0;
         const double reach = alongX ? a + kNeighbourGapMm + p : b + kNeighbourGapMm + q;
-        const double slack = alongX ? b - q : a - p;  // room to slide along the side
-        for (double slide : {-slack, 0.0, slack}) {
+        // Room to slide along the side (either sign: the neighbour may be the longer one).
+        const double slack = std::abs(alongX ? b - q : a - p);
+        const int slides = slack > 1 ? 3 : 1;  // flush with either end and centred, or centred
+        for (int k = 0; k < slides; ++k) {
+          const double slide = slides == 1 ? 0.0 : (k - 1) * slack;
           const double lx = alongX ? sign * reach : slide, ly = alongX ? slide : sign * reach;
           Candidate n = f;
           n.x = f.x + lx * c - ly * s;
@@ -177,8 +175,8 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
           // A candidate tried before settles a proposal only if the proposal lies well inside
           // its search window; a found face or another proposal settles a wider circle.
           const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
-          if (repeats(n, found_, wide) || repeats(n, out, wide) || repeats(n, tried_, kTriedRadiusMm) ||
-              overlapsFound(n))
+          if (repeats(n, found_, wide, kRepeatDeg) || repeats(n, out, wide, kRepeatDeg) ||
+              repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
             continue;
           n.z = extract_.measureHeight(n);  // its own height, not its neighbour's
           out.push_back(n);

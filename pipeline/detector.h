@@ -56,7 +56,8 @@ class Detector {
   Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
            bool oneModelPerLayer, std::vector<int> cellIndex);
   Candidate faceOf(const Detection& d) const;
-  bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm) const;
+  // Whether a face of c's model lies within radiusMm and deg (under the model's symmetry).
+  bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg) const;
   bool overlapsFound(const Candidate& c) const;
   void proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out);
   Expected<void> growFromNeighbours(const cv::Mat& gray, SceneResult& result);

@@ -57,11 +57,7 @@ Expected<CameraCalibResult> calibrateCameraViews(const std::vector<std::string>&
       }
       result.intrinsics = {imageSize, K, D.reshape(1, 1).clone(), rms};
       if (active.size() <= minViews) break;
-      std::string why;
-      const int worst = worstOutlierView(scores, options.rejection, why);
-      if (worst < 0) break;
-      result.views[active[static_cast<size_t>(worst)]].rejected = why;
-      active.erase(active.begin() + worst);
+      if (!dropWorstView(scores, options.rejection, active, result.views)) break;
     }
   } catch (const cv::Exception& e) {
     return fail(Errc::kCalibration, std::string("OpenCV calibration failed: ") + e.what());

@@ -180,11 +180,7 @@ Expected<StereoCalibResult> calibrateStereo(const std::vector<StereoViewInput>& 
         r.rms = pass.perStereo[k];
       }
       if (active.size() <= minViews) break;
-      std::string why;
-      const int worst = worstOutlierView(pass.perStereo, options.rejection, why);
-      if (worst < 0) break;
-      result.views[active[static_cast<size_t>(worst)]].rejected = why;
-      active.erase(active.begin() + worst);
+      if (!dropWorstView(pass.perStereo, options.rejection, active, result.views)) break;
     }
   } catch (const cv::Exception& e) {
     return fail(Errc::kCalibration, std::string("OpenCV calibration failed: ") + e.what());

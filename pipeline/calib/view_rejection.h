@@ -17,4 +17,18 @@ struct ViewRejection {
 // `why` then holds the verdict for the report. `scores` must not be empty.
 int worstOutlierView(const std::vector<double>& scores, const ViewRejection& rule, std::string& why);
 
+// One step of the rejection loop: scores[k] belongs to views[active[k]]. Marks the worst
+// outlier's report `rejected` with the verdict and takes it out of `active`; false when
+// there is none (the loop is done). Reports need a `std::string rejected`.
+template <class ViewReport>
+bool dropWorstView(const std::vector<double>& scores, const ViewRejection& rule, std::vector<size_t>& active,
+                   std::vector<ViewReport>& views) {
+  std::string why;
+  const int worst = worstOutlierView(scores, rule, why);
+  if (worst < 0) return false;
+  views[active[static_cast<size_t>(worst)]].rejected = why;
+  active.erase(active.begin() + worst);
+  return true;
+}
+
 }  // namespace pv
