@@ -42,6 +42,13 @@ struct SideGeometry {
   }
 };
 
+// prof[i] += the edge of samples first..last-1 of side g at offset (i - n) * stepPx, i <= 2n.
+void addSpan(const SideGeometry& g, const cv::Mat& gx, const cv::Mat& gy, int first, int last, int n,
+             const CaliperParams& p, double* prof) {
+  for (int j = first; j < last; ++j)
+    for (int i = 0; i <= 2 * n; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
+}
+
 }  // namespace
 
 void sideProfile(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h, int side,
@@ -162,15 +169,14 @@ double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, d
     if (!r.measured[k % 2]) continue;
     const SideGeometry g(pose, r.width, r.height, k, p);
     prof.fill(0.0);
-    for (int j = 0; j < g.samples; ++j)
-      for (int i = 0; i <= 2 * n; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
+    addSpan(g, gx, gy, 0, g.samples, n, p, prof.data());
     sum += *std::max_element(prof.begin(), prof.begin() + 2 * n + 1) / g.samples;
   }
   return sum;
 }
 
 // The angle of the sharpest sides: a coarse scan of kTurnSteps x kTurnStepDeg either way,
-// then a parabola through the best and its neighbours, refined once at half the step.
+// then the step halved twice around the best, a parabola through the last three.
 double sharpestAngle(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, const CaliperParams& p) {
   double step = kTurnStepDeg, centre = r.pose.angleDeg;
   int best = 0;
@@ -197,10 +203,9 @@ double halfPeak(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose
                 int half, const CaliperParams& p) {
   const SideGeometry g(pose, w, h, side, p);
   const int n = static_cast<int>(std::lround(kHalfRangePx / p.stepPx));
-  std::array<double, 64> prof{};
-  const int count = std::min(2 * n + 1, static_cast<int>(prof.size()));
-  for (int j = half ? g.samples / 2 : 0; j < (half ? g.samples : g.samples / 2); ++j)
-    for (int i = 0; i < count; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
+  std::array<double, 64> prof{};  // 2 * kHalfRangePx / stepPx + 1 samples
+  const int count = 2 * n + 1;
+  addSpan(g, gx, gy, half ? g.samples / 2 : 0, half ? g.samples : g.samples / 2, n, p, prof.data());
   int best = 0;
   for (int i = 1; i < count; ++i)
     if (prof[i] > prof[best]) best = i;
