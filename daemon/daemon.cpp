@@ -248,7 +248,7 @@ int runDaemon(const DaemonArgs& args) {
                                      pipelineOptions(current, args.replay.has_value()).frameTimeout + std::chrono::seconds(1));
   auto nextPing = Clock::now();
   auto nextStatus = Clock::now();
-  bool stallLogged = false;
+  std::string stallLogged;  // the stalled threads last logged; empty while all are well
   for (bool run = true; run;) {
     pollfd p{signals.fd(), POLLIN, 0};
     ::poll(&p, 1, 250);
@@ -275,21 +275,23 @@ int runDaemon(const DaemonArgs& args) {
       }
     }
     const auto now = Clock::now();
-    const char* stalled = pipeline.stalledThread(healthWindow);
+    const std::string stalled = pipeline.stalledThreads(healthWindow);
     if (watchdog && now >= nextPing) {
-      if (!stalled) {
+      if (stalled.empty()) {
         sd_notify(0, "WATCHDOG=1");
-        if (stallLogged) spdlog::info("every pipeline thread is back: watchdog pings again");
-        stallLogged = false;
-      } else if (!stallLogged) {
-        spdlog::error("pipeline thread {} has not come back for {} ms: no watchdog ping", stalled,
-                      healthWindow.count());
-        stallLogged = true;
+        if (!stallLogged.empty()) spdlog::info("every pipeline thread is back: watchdog pings again");
+        stallLogged.clear();
+      } else if (stalled != stallLogged) {
+        const bool one = stalled.find(',') == std::string::npos;
+        spdlog::error("pipeline {} {} {} not come back for {} ms: no watchdog ping", one ? "thread" : "threads",
+                      stalled, one ? "has" : "have", healthWindow.count());
+        stallLogged = stalled;
       }
       nextPing = now + pingEvery;
     }
     if (now >= nextStatus) {
-      sd_notifyf(0, "STATUS=%s%s%s", cell.statusLine().c_str(), stalled ? ", stalled: " : "", stalled ? stalled : "");
+      sd_notifyf(0, "STATUS=%s%s%s", cell.statusLine().c_str(), stalled.empty() ? "" : ", stalled: ",
+                 stalled.c_str());
       nextStatus = now + std::chrono::seconds(2);
     }
   }

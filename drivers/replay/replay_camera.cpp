@@ -17,12 +17,15 @@
 //
 // Fault injection for tests of the watchdog: while a file named STALL exists in the replay
 // directory, grab() does not return (it checks again every 20 ms), the way a driver stuck in
-// the kernel would hang the acquisition thread. Removing the file lets it go on.
+// the kernel would hang the acquisition thread. Removing the file lets it go on. An empty
+// file hangs every replay camera; otherwise only the cameras whose role (left, right) is
+// one of the file's words hang.
 #include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <sstream>
 #include <thread>
 #include <vector>
 
@@ -92,9 +95,9 @@ class ReplayCamera final : public Camera {
   }
 
   Expected<Frame> doGrab(std::chrono::milliseconds timeout) override {
-    if (::access(stallFile_.c_str(), F_OK) == 0) {
+    if (stalled()) {
       spdlog::warn("{} replay camera: {} exists: grab() hangs until it is removed", name(), stallFile_);
-      while (::access(stallFile_.c_str(), F_OK) == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      while (stalled()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     if (pendingCount_ == 0) {
       if (config().trigger != "free") {
@@ -175,6 +178,20 @@ class ReplayCamera final : public Camera {
 
   std::vector<cv::Mat> on_, off_;  // per scene: pattern image (empty: gray only), projector-off image
   std::string stallFile_;          // fault injection, see the top of the file
+
+  // Whether the STALL file exists and names this camera (or names none).
+  bool stalled() const {
+    if (::access(stallFile_.c_str(), F_OK) != 0) return false;
+    auto text = readTextFile(stallFile_);
+    if (!text) return true;  // it exists but cannot be read (being written): hang
+    std::istringstream words(*text);
+    bool any = false;
+    for (std::string w; words >> w;) {
+      if (w == name()) return true;
+      any = true;
+    }
+    return !any;
+  }
   int scene_ = -1;
   bool lastOn_ = false;            // the previous trigger was under the projector
   std::uint64_t sequence_ = 0;

@@ -128,15 +128,16 @@ void Pipeline::stop() {
 void Pipeline::beat(int thread) { heartbeats_[thread].store(nowNs(), std::memory_order_relaxed); }
 
 bool Pipeline::healthy(std::chrono::milliseconds window) const {
-  return running_.load() && stalledThread(window) == nullptr;
+  return running_.load() && stalledThreads(window).empty();
 }
 
-const char* Pipeline::stalledThread(std::chrono::milliseconds window) const {
+std::string Pipeline::stalledThreads(std::chrono::milliseconds window) const {
   const std::int64_t oldest = nowNs() - std::chrono::duration_cast<std::chrono::nanoseconds>(window).count();
+  std::string names;
   for (int i = 0; i < 5; ++i)
     if ((i != kRightThread || workers_[1]) && heartbeats_[i].load(std::memory_order_relaxed) < oldest)
-      return kThreadNames[i];
-  return nullptr;
+      names += (names.empty() ? "" : ", ") + std::string(kThreadNames[i]);
+  return names;
 }
 
 void Pipeline::setSettleTimes(int onMs, int offMs) {

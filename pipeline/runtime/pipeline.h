@@ -114,9 +114,10 @@ class Pipeline {
   bool capturing() const { return capturing_.load(std::memory_order_acquire); }
   // True when every pipeline thread came back to its loop within `window` (watchdog).
   bool healthy(std::chrono::milliseconds window) const;
-  // The name of the first pipeline thread that has not come back within `window`
-  // ("pv-acq-left", "pv-acq-right", "pv-range", "pv-extract", "pv-position"), nullptr if none.
-  const char* stalledThread(std::chrono::milliseconds window) const;
+  // The names of the pipeline threads that have not come back within `window`, comma
+  // separated ("pv-acq-left", "pv-acq-right", "pv-range", "pv-extract", "pv-position");
+  // empty if none.
+  std::string stalledThreads(std::chrono::milliseconds window) const;
   PipelineStats stats() const;
   // Copies of the images of the latest finished scene, when it is `sceneId`; kNotFound else.
   // A gray-only scene's bundle has empty left and right images.

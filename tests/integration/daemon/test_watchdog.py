@@ -4,9 +4,10 @@ test owns (NOTIFY_SOCKET), with WATCHDOG_USEC set as systemd sets it for Watchdo
 
 - READY=1 with a STATUS= line arrives once the daemon serves; STATUS= follows periodically;
 - WATCHDOG=1 arrives periodically while scenes are triggered and computed;
-- when a pipeline thread hangs (the replay camera's documented STALL file: its grab() does
-  not return, as a driver stuck in the kernel would), the daemon logs which thread, names it
-  in STATUS=, and sends no WATCHDOG=1 at all while it hangs, so systemd would restart it;
+- when a pipeline thread hangs (the replay camera's documented STALL file naming the left
+  camera: its grab() does not return, as a driver stuck in the kernel would), the daemon logs
+  which thread, and only that one, names it in STATUS=, and sends no WATCHDOG=1 at all while
+  it hangs, so systemd would restart it;
 - once the thread is back, pings and TRIGGERs work again; SIGTERM sends STOPPING=1.
 
 The cell is a small one of its own (320x256, two scenes), so a scene computes in well under
@@ -99,15 +100,17 @@ try:
 
     # Stall: the left camera's grab hangs; the TRIGGER fails with CAMERA after its frame
     # timeout, and the stuck acquisition thread stops the pings.
-    open(stall, "w").close()
+    with open(stall, "w") as f:
+        f.write("left\n")
     t = robot.ask("TRIGGER")
     check(t.startswith("ERR,") and ",CAMERA," in t, "TRIGGER with a hung camera: " + t)
     line = wait_stderr(daemon, "no watchdog ping", 30)
-    check("pv-acq-left" in line, "the log names the hung thread: " + line)
+    check("pv-acq-left" in line and "pv-acq-right" not in line, "the log names the hung thread only: " + line)
     # Every ping sent before the daemon noticed is already queued on the socket: drop them.
     notify.drain()
-    status = notify.wait_for(lambda m: m.startswith("STATUS=") and "stalled: pv-acq-left" in m, 10,
+    status = notify.wait_for(lambda m: m.startswith("STATUS=") and "stalled: " in m, 10,
                              "STATUS= naming the stalled thread")
+    check(status.endswith("stalled: pv-acq-left"), "STATUS= names the hung thread only: " + status)
     # While the thread hangs, three more ping periods (and a STATUS= period) bring no ping.
     quiet_until = time.monotonic() + 3 * WATCHDOG_USEC / 2e6 + 2.5
     while time.monotonic() < quiet_until:
