@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <random>
+#include <thread>
 
 #include <opencv2/core.hpp>
 
@@ -295,6 +296,10 @@ TEST_F(Gige, TheProjectorCoilSwitchesBetweenPatternAndGray) {
     auto gray = triggerAndGrab(*l, trigger, 3);
     ASSERT_TRUE(gray);
     EXPECT_TRUE(same(gray->image, scenes[scene % 2].gray)) << "scene " << scene;
+    // The right camera is not exposed while the coil is off: its simulator sees the off
+    // period by polling the coil every 2 ms. A robot cycle keeps the projector off far
+    // longer than one gray grab; so does this test, or a loaded machine misses the period.
+    std::this_thread::sleep_for(100ms);
   }
 }
 
