@@ -68,7 +68,8 @@ Candidate Detector::faceOf(const Detection& d) const {
 Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
                    bool oneModelPerLayer, std::vector<int> cellIndex)
     : range_(std::move(range)),
-      extract_(std::move(extract)),
+      extract_(extract),
+      layerStage_(std::move(extract)),
       position_(std::move(position)),
       models_(std::move(models)),
       oneModelPerLayer_(oneModelPerLayer),
@@ -107,12 +108,29 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
 }
 
 Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray, SceneResult& result) {
-  result.objects.clear();
-  auto t = std::chrono::steady_clock::now();
+  const auto t = std::chrono::steady_clock::now();
   if (auto ok = extract_.extract(range, candidates_); !ok) return ok;
   result.timing.extractMs = msSince(t);
+  return positionRounds(extract_, gray, result);
+}
+
+Expected<void> Detector::extractCandidates(const RangeImage& range, std::vector<Candidate>& first) {
+  return extract_.extract(range, first);
+}
+
+Expected<void> Detector::positionCandidates(const RangeImage& range, const cv::Mat& gray,
+                                            const std::vector<Candidate>& first, SceneResult& result) {
+  candidates_.assign(first.begin(), first.end());
+  const auto t = std::chrono::steady_clock::now();
+  if (auto ok = layerStage_.extractLayer(range); !ok) return ok;
+  result.timing.extractMs = msSince(t);
+  return positionRounds(layerStage_, gray, result);
+}
+
+Expected<void> Detector::positionRounds(ExtractStage& extract, const cv::Mat& gray, SceneResult& result) {
+  result.objects.clear();
   result.candidates = static_cast<int>(candidates_.size());
-  t = std::chrono::steady_clock::now();
+  auto t = std::chrono::steady_clock::now();
   if (auto ok = position_.position(gray, candidates_, result.objects); !ok) return ok;
   result.timing.positionMs = msSince(t);
   tried_ = candidates_;
@@ -120,7 +138,7 @@ Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray,
     found_.clear();
     for (const Detection& d : result.objects) found_.push_back(faceOf(d));
     t = std::chrono::steady_clock::now();
-    if (auto ok = extract_.extractResidual(found_, candidates_, oneModelPerLayer_); !ok) return ok;
+    if (auto ok = extract.extractResidual(found_, candidates_, oneModelPerLayer_); !ok) return ok;
     result.timing.extractMs += msSince(t);
     // A candidate that repeats one already positioned in this scene would give the same answer.
     std::erase_if(candidates_,
@@ -134,17 +152,18 @@ Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray,
     result.timing.positionMs += msSince(t);
     if (result.objects.size() <= before) break;
   }
-  if (auto ok = growFromNeighbours(gray, result); !ok) return ok;
+  if (auto ok = growFromNeighbours(extract, gray, result); !ok) return ok;
   for (Detection& d : result.objects) d.modelIndex = cellIndex_[d.modelIndex];
   return {};
 }
 
 // Proposes the faces that would lie next to each confirmed one (on each side, in both
 // orientations, flush with either end or centred) where the layer mask has room for them.
-void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out) {
+void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<Detection>& objects,
+                                 std::vector<Candidate>& out) {
   out.clear();
-  const extract::GridSpec& grid = extract_.grid();
-  const cv::Mat& mask = extract_.layerMask();
+  const extract::GridSpec& grid = extract.grid();
+  const cv::Mat& mask = extract.layerMask();
   if (mask.empty()) return;
   found_.clear();
   for (const Detection& d : objects) found_.push_back(faceOf(d));
@@ -178,7 +197,7 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
           if (repeats(n, found_, wide, kRepeatDeg) || repeats(n, out, wide, kRepeatDeg) ||
               repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
             continue;
-          n.z = extract_.measureHeight(n);  // its own height, not its neighbour's
+          n.z = extract.measureHeight(n);  // its own height, not its neighbour's
           out.push_back(n);
         }
       }
@@ -186,9 +205,9 @@ void Detector::proposeNeighbours(const std::vector<Detection>& objects, std::vec
   }
 }
 
-Expected<void> Detector::growFromNeighbours(const cv::Mat& gray, SceneResult& result) {
+Expected<void> Detector::growFromNeighbours(const ExtractStage& extract, const cv::Mat& gray, SceneResult& result) {
   for (int round = 0; round < kGrowRounds && !result.objects.empty(); ++round) {
-    proposeNeighbours(result.objects, candidates_);
+    proposeNeighbours(extract, result.objects, candidates_);
     if (candidates_.empty()) break;
     tried_.insert(tried_.end(), candidates_.begin(), candidates_.end());
     result.candidates += static_cast<int>(candidates_.size());

@@ -7,7 +7,8 @@
 // inside a blob of touching boxes have no boundary of their own in the range image until
 // their neighbours are known. Then each confirmed face proposes the faces next to it
 // (growFromNeighbours), which finds the inner boxes of dense layers that have no boundary of
-// their own in the range image at all. The daemon runs recognize() on its positioning thread.
+// their own in the range image at all. The daemon runs the first extraction on its extraction
+// thread (extractCandidates) and the rest on its positioning thread (positionCandidates).
 
 #include <filesystem>
 #include <memory>
@@ -44,6 +45,16 @@ class Detector {
   // extraction and positioning are set.
   Expected<void> recognize(const RangeImage& range, const cv::Mat& gray, SceneResult& result);
 
+  // recognize() in two halves for two threads, which may run them for two different scenes
+  // at once. extractCandidates() is the first extraction; positionCandidates() takes its
+  // candidates (`first`, which may be `result`'s own storage of an earlier scene: it is copied
+  // first) and gives what recognize() gives. The positioning half extracts the layer again on
+  // a stage of its own (the height maps, not the costly silhouette search) for the residual
+  // rounds and the neighbour proposals; its timing counts only that extraction.
+  Expected<void> extractCandidates(const RangeImage& range, std::vector<Candidate>& first);
+  Expected<void> positionCandidates(const RangeImage& range, const cv::Mat& gray, const std::vector<Candidate>& first,
+                                    SceneResult& result);
+
   // Every candidate of the last recognize(), residual rounds included.
   const std::vector<Candidate>& lastCandidates() const { return tried_; }
 
@@ -59,10 +70,15 @@ class Detector {
   // Whether a face of c's model lies within radiusMm and deg (under the model's symmetry).
   bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg) const;
   bool overlapsFound(const Candidate& c) const;
-  void proposeNeighbours(const std::vector<Detection>& objects, std::vector<Candidate>& out);
-  Expected<void> growFromNeighbours(const cv::Mat& gray, SceneResult& result);
+  // Positioning of the first candidates (in candidates_), then the residual rounds and the
+  // neighbour proposals on the layer `extract` holds.
+  Expected<void> positionRounds(ExtractStage& extract, const cv::Mat& gray, SceneResult& result);
+  void proposeNeighbours(const ExtractStage& extract, const std::vector<Detection>& objects,
+                         std::vector<Candidate>& out);
+  Expected<void> growFromNeighbours(const ExtractStage& extract, const cv::Mat& gray, SceneResult& result);
   RangeStage range_;
-  ExtractStage extract_;
+  ExtractStage extract_;       // recognize()'s, and the extraction thread's
+  ExtractStage layerStage_;    // the positioning thread's (positionCandidates)
   PositionStage position_;
   std::vector<ModelConfig> models_;  // the stages' models
   bool oneModelPerLayer_ = true;

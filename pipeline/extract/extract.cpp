@@ -74,20 +74,36 @@ Expected<ExtractStage> ExtractStage::create(const StereoCalibration& calib, cons
 }
 
 Expected<void> ExtractStage::extract(const RangeImage& range, std::vector<Candidate>& out) {
+  return extractScene(range, &out);
+}
+
+Expected<void> ExtractStage::extractLayer(const RangeImage& range) { return extractScene(range, nullptr); }
+
+Expected<void> ExtractStage::extractScene(const RangeImage& range, std::vector<Candidate>* out) {
   if (range.points.type() != CV_32FC3) return fail(Errc::kInvalidArgument, "range image points must be CV_32FC3");
   cv::Point2d lo, hi;
   cv::Mat cam = range.points;
   const int valid = extract::pointsToRobot(cam, camToRobot_, robot_, lo, hi);
-  out.clear();
+  if (out) out->clear();
   layerZ_.reset();
   if (valid == 0) return {};
-  return extractFromRobotPoints(robot_, lo, hi, out);
+  if (auto ok = layerFromRobotPoints(robot_, lo, hi); !ok || !out || !layerZ_) return ok;
+  taken_.clear();
+  resolveLayer(*out);
+  return {};
 }
 
 Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, cv::Point2d lo, cv::Point2d hi,
                                                     std::vector<Candidate>& out) {
-  if (robotPoints.type() != CV_32FC3) return fail(Errc::kInvalidArgument, "robot points must be CV_32FC3");
   out.clear();
+  if (auto ok = layerFromRobotPoints(robotPoints, lo, hi); !ok || !layerZ_) return ok;
+  taken_.clear();
+  resolveLayer(out);
+  return {};
+}
+
+Expected<void> ExtractStage::layerFromRobotPoints(const cv::Mat& robotPoints, cv::Point2d lo, cv::Point2d hi) {
+  if (robotPoints.type() != CV_32FC3) return fail(Errc::kInvalidArgument, "robot points must be CV_32FC3");
   layerZ_.reset();
   grid_ = extract::makeGrid(lo, hi, params_.cellMm, 4 * params_.cellMm, kMaxGridCells);
   if (grid_.cellMm != configuredCell_) {
@@ -124,8 +140,6 @@ Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, 
   close3x3(mask_, morphTmp_);
   open3x3(mask_, morphTmp_);
   mask_.copyTo(layerMaskOut_);
-  taken_.clear();
-  resolveLayer(out);
   return {};
 }
 

@@ -45,6 +45,11 @@ class ExtractStage {
   // Errc::kInvalidArgument when range.points is not CV_32FC3.
   Expected<void> extract(const RangeImage& range, std::vector<Candidate>& out);
 
+  // extract() up to the layer (height maps, the layer's height and mask) without searching
+  // it for candidates: what extractResidual() and measureHeight() need, for a second stage
+  // that searches a scene another one has extracted (the daemon's positioning thread).
+  Expected<void> extractLayer(const RangeImage& range);
+
   // Height map input: the same from robot-frame points (CV_32FC3, NaN invalid), for tests and
   // tools that have no range image.
   Expected<void> extractFromRobotPoints(const cv::Mat& robotPoints, cv::Point2d lo, cv::Point2d hi,
@@ -70,6 +75,8 @@ class ExtractStage {
 
  private:
   ExtractStage() = default;
+  Expected<void> extractScene(const RangeImage& range, std::vector<Candidate>* out);
+  Expected<void> layerFromRobotPoints(const cv::Mat& robotPoints, cv::Point2d lo, cv::Point2d hi);
   void resolveLayer(std::vector<Candidate>& out);
   void faceCorners(const Candidate& c, double grow, std::array<cv::Point2f, 4>& out) const;
   double faceHeight(double c, double r, double angleDeg, double w, double h) const;

@@ -5,19 +5,23 @@
 namespace pv {
 namespace {
 
-// The Detector's recognition split over the pipeline's threads. The residual search after the
-// first positioning needs the extraction state of the same scene, so extraction, positioning
-// and the residual rounds all run on the positioning thread (Detector::recognize); the range
-// image is computed on the range thread. The results are those of `pickvision detect`.
+// The Detector's recognition split over the pipeline's threads: the range image on the range
+// thread, the first extraction (the silhouette search of the layer) on the extraction thread,
+// positioning with the residual rounds and the neighbour proposals on the positioning thread.
+// The slot carries the first candidates from one thread to the next (its candidates field,
+// which the positioning then replaces with every candidate tried). The results are those of
+// `pickvision detect`.
 class DepalletizeStages final : public SceneStages {
  public:
   DepalletizeStages(std::string job, std::unique_ptr<Detector> detector)
       : SceneStages(std::move(job)), detector_(std::move(detector)) {}
 
   Expected<void> range(SceneSlot& s) override { return detector_->rangeStage().compute(s.left, s.right, s.range); }
-  Expected<void> extract(SceneSlot&) override { return {}; }
+  Expected<void> extract(SceneSlot& s) override {
+    return detector_->extractCandidates(s.range, s.candidates);
+  }
   Expected<void> position(SceneSlot& s) override {
-    if (auto ok = detector_->recognize(s.range, s.gray, result_); !ok) return ok;
+    if (auto ok = detector_->positionCandidates(s.range, s.gray, s.candidates, result_); !ok) return ok;
     s.objects.assign(result_.objects.begin(), result_.objects.end());
     s.candidates.assign(detector_->lastCandidates().begin(), detector_->lastCandidates().end());
     return {};

@@ -182,7 +182,9 @@ TEST(Extract, CandidateHeightIsTheSurfaceNotItsNoisiestPoint) {
   Cloud c;
   c.boxes = {{-300, 0, 0, 644}, {250, 50, 15, 644}};
   for (const Candidate& k : extractAllOf(c))
-    if (!k.alternative) EXPECT_NEAR(k.z, 644, 0.5) << k.x << ", " << k.y;
+    if (!k.alternative) {
+      EXPECT_NEAR(k.z, 644, 0.5) << k.x << ", " << k.y;
+    }
 }
 
 TEST(Extract, ALayerBelowTheMinimumHeightIsNoLayer) {
