@@ -49,6 +49,10 @@ struct MatchRule {
 // codes: CV_8U, codeBit(direction) at edges, 0 elsewhere.
 void computeEdgeCodes(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
                       cv::Mat& codes);
+// The two halves of computeEdgeCodes, for a caller that looks at the gradients before it
+// chooses the threshold: the Sobel gradients, then the codes from them.
+void sobelGradients(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy);
+void edgeCodesFromGradients(const cv::Mat& gx, const cv::Mat& gy, float minMagnitude, bool thin, cv::Mat& codes);
 void computeEdgeCodesRef(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
                          cv::Mat& codes);
 

@@ -1,6 +1,5 @@
 // Direction-coded edge image and its dilation (fast paths and their references).
 #include <algorithm>
-#include <array>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -85,15 +84,18 @@ std::uint8_t MatchRule::accept(int code) const {
   return m;
 }
 
-void computeEdgeCodes(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
-                      cv::Mat& codes) {
+void sobelGradients(const cv::Mat& gray, cv::Mat& gx, cv::Mat& gy) {
   CV_Assert(gray.type() == CV_8UC1 || gray.type() == CV_16UC1);
   if (gray.depth() == CV_8U) sobel3x3<std::uint8_t>(gray, gx, gy);
   else sobel3x3<std::uint16_t>(gray, gx, gy);
-  codes.create(gray.size(), CV_8UC1);
+}
+
+void edgeCodesFromGradients(const cv::Mat& gx, const cv::Mat& gy, float minMagnitude, bool thin, cv::Mat& codes) {
+  CV_Assert(gx.type() == CV_32FC1 && gy.type() == CV_32FC1 && gx.size() == gy.size());
+  codes.create(gx.size(), CV_8UC1);
   codes = cv::Scalar::all(0);  // not setTo(): Mat::setTo allocates a scratch block per call
   const float thr = minMagnitude * minMagnitude;
-  const int rows = gray.rows, cols = gray.cols;
+  const int rows = gx.rows, cols = gx.cols;
   for (int y = 1; y < rows - 1; ++y) {
     const float* px = gx.ptr<float>(y);
     const float* py = gy.ptr<float>(y);
@@ -114,6 +116,12 @@ void computeEdgeCodes(const cv::Mat& gray, float minMagnitude, bool thin, cv::Ma
       out[x] = codeBit(code);
     }
   }
+}
+
+void computeEdgeCodes(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
+                      cv::Mat& codes) {
+  sobelGradients(gray, gx, gy);
+  edgeCodesFromGradients(gx, gy, minMagnitude, thin, codes);
 }
 
 void computeEdgeCodesRef(const cv::Mat& gray, float minMagnitude, bool thin, cv::Mat& gx, cv::Mat& gy,
@@ -152,33 +160,26 @@ void dilateCodes(const cv::Mat& codes, int radius, cv::Mat& out) {
   CV_Assert(out.data != codes.data || radius == 0);
   const int rows = codes.rows, cols = codes.cols;
   out.create(codes.size(), CV_8UC1);
-  // Vertical pass from the input (a plain OR of rows, vectorised by the compiler) ...
+  // Horizontal pass from the input: one OR of a shifted run per offset (vectorised).
   for (int y = 0; y < rows; ++y) {
-    std::uint8_t* o = out.ptr<std::uint8_t>(y);
-    std::copy_n(codes.ptr<std::uint8_t>(y), cols, o);
-    for (int k = std::max(0, y - radius); k <= std::min(rows - 1, y + radius); ++k) {
-      if (k == y) continue;
-      const std::uint8_t* s = codes.ptr<std::uint8_t>(k);
-      for (int x = 0; x < cols; ++x) o[x] |= s[x];
+    const std::uint8_t* __restrict s = codes.ptr<std::uint8_t>(y);
+    std::uint8_t* __restrict o = out.ptr<std::uint8_t>(y);
+    std::copy_n(s, cols, o);
+    for (int k = 1; k <= radius; ++k) {
+      for (int x = 0; x + k < cols; ++x) o[x] |= s[x + k];
+      for (int x = k; x < cols; ++x) o[x] |= s[x - k];
     }
   }
   if (radius == 0) return;
-  // ... then horizontal in place, keeping the last `radius` originals in a ring.
-  std::array<std::uint8_t, 33> ring{};
-  for (int y = 0; y < rows; ++y) {
-    std::uint8_t* o = out.ptr<std::uint8_t>(y);
-    int head = 0, held = 0;
-    for (int x = 0; x < cols; ++x) {
-      const std::uint8_t orig = o[x];
-      std::uint8_t v = orig;
-      for (int i = 0; i < held; ++i) v |= ring[i];
-      for (int k = 1; k <= radius && x + k < cols; ++k) v |= o[x + k];
-      ring[head] = orig;
-      head = (head + 1) % radius;
-      held = std::min(held + 1, radius);
-      o[x] = v;
-    }
-  }
+  // Vertical pass in place, whole rows at a time. Top down, each row takes the `radius` rows
+  // below it, which are still the horizontal result; bottom up, each row then takes the row
+  // `radius` above it, which is still the top-down result and holds the rest of the window.
+  auto orRow = [cols](std::uint8_t* __restrict o, const std::uint8_t* __restrict s) {
+    for (int x = 0; x < cols; ++x) o[x] |= s[x];
+  };
+  for (int y = 0; y < rows; ++y)
+    for (int k = 1; k <= radius && y + k < rows; ++k) orRow(out.ptr<std::uint8_t>(y), out.ptr<std::uint8_t>(y + k));
+  for (int y = rows - 1; y >= 1; --y) orRow(out.ptr<std::uint8_t>(y), out.ptr<std::uint8_t>(std::max(0, y - radius)));
 }
 
 void dilateCodesRef(const cv::Mat& codes, int radius, cv::Mat& out) {

@@ -199,12 +199,11 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
                           types[i]);
   position::topViewMaps(top_, cam_, kMapStep, mapx_, mapy_, obj_, img_);
   cv::remap(gray8_, view_, mapx_, mapy_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-  contour::computeEdgeCodes(view_, static_cast<float>(params_.minContrast), true, gx_, gy_, codes_);
+  contour::sobelGradients(view_, gx_, gy_);
   // Sensor noise must not make edges everywhere: the threshold is at least a few times the
   // typical gradient of the view, which flat faces dominate.
   edgeThreshold_ = std::max(params_.minContrast, kNoiseFactor * medianMagnitude(gx_, gy_, hist_));
-  const auto thr = static_cast<float>(edgeThreshold_);
-  contour::computeEdgeCodes(view_, thr, true, gx_, gy_, codes_);
+  contour::edgeCodesFromGradients(gx_, gy_, static_cast<float>(edgeThreshold_), true, codes_);
   contour::dilateCodes(codes_, 1, dilated_);
   cv::resize(view_, coarse_, cv::Size(view_.cols / 2, view_.rows / 2), 0, 0, cv::INTER_AREA);
   contour::computeEdgeCodes(coarse_, static_cast<float>(0.5 * edgeThreshold_ + 0.5 * params_.minContrast), true, cgx_,

@@ -46,22 +46,26 @@ void topViewMaps(const TopView& view, const CameraModel& cam, int step, cv::Mat&
   for (size_t k = 0; k < obj.size(); ++k) img[k] = projectCamPoint(cam, obj[k]);
   mapx.create(view.size, CV_32F);
   mapy.create(view.size, CV_32F);
+  // Bilinear between the projected grid points: per row, the grid's column of points
+  // interpolated to the row first, then a linear run between each pair of them.
   for (int j = 0; j < view.size.height; ++j) {
     const int gj = j / step;
     const double fy = static_cast<double>(j - gj * step) / step;
     float* mx = mapx.ptr<float>(j);
     float* my = mapy.ptr<float>(j);
-    for (int i = 0; i < view.size.width; ++i) {
-      const int gi = i / step;
-      const double fx = static_cast<double>(i - gi * step) / step;
-      const cv::Point2d& a = img[gj * gw + gi];
-      const cv::Point2d& b = img[gj * gw + gi + 1];
-      const cv::Point2d& c = img[(gj + 1) * gw + gi];
-      const cv::Point2d& d = img[(gj + 1) * gw + gi + 1];
-      const cv::Point2d top = a + fx * (b - a), bottom = c + fx * (d - c);
-      const cv::Point2d q = top + fy * (bottom - top);
-      mx[i] = static_cast<float>(q.x);
-      my[i] = static_cast<float>(q.y);
+    const cv::Point2d* upper = &img[static_cast<size_t>(gj) * gw];
+    const cv::Point2d* lower = upper + gw;
+    cv::Point2d left = upper[0] + fy * (lower[0] - upper[0]);
+    for (int gi = 0; gi * step < view.size.width; ++gi) {
+      const cv::Point2d right = upper[gi + 1] + fy * (lower[gi + 1] - upper[gi + 1]);
+      const cv::Point2d d = (right - left) / step;
+      const int i0 = gi * step, i1 = std::min(view.size.width, i0 + step);
+      for (int i = i0; i < i1; ++i) {
+        const double f = i - i0;
+        mx[i] = static_cast<float>(left.x + f * d.x);
+        my[i] = static_cast<float>(left.y + f * d.y);
+      }
+      left = right;
     }
   }
 }

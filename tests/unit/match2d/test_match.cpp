@@ -210,7 +210,9 @@ TEST_F(Match2dTest, SeveralMatchesAreReportedOnceEach) {
     EXPECT_LE(std::hypot(b.x - t2.x, b.y - t2.y), 0.5);
     EXPECT_GE(found[0].score, found[1].score);
     p.maxMatches = 1;
-    if (shape) EXPECT_EQ(ShapeMatcher::create(templ_, {}, p)->find(img)->size(), 1u);
+    if (shape) {
+      EXPECT_EQ(ShapeMatcher::create(templ_, {}, p)->find(img)->size(), 1u);
+    }
   }
 }
 
