@@ -82,12 +82,19 @@ struct PlacedPoint {
   int code = 0;
 };
 
+// std::lround for the pixel offsets of the kernels (halves away from zero), without its
+// library call: the same integer for every |v| < 2^31 but the few doubles just below a half.
+inline int roundHalfAway(double v) { return v >= 0 ? static_cast<int>(v + 0.5) : -static_cast<int>(0.5 - v); }
+
 // Rotates (equation (2)) and scales the template, rounds offsets to the nearest pixel.
 void placeTemplate(std::span<const ContourPoint> tmpl, double angleDeg, double scale, std::vector<PlacedPoint>& out);
 
 // Response planes of a dilated code image for a rule: plane c (rows c*H .. c*H+H-1 of the
 // CV_8U output, H = image rows) is 1 where the pixel holds a code the rule accepts for c.
-void computeResponses(const cv::Mat& dilated, const MatchRule& rule, cv::Mat& responses);
+// With `extents`, also the columns [first, end) that hold the ones of every plane row, at
+// 2 * row and 2 * row + 1 (first == end for a row of zeros); it only grows.
+void computeResponses(const cv::Mat& dilated, const MatchRule& rule, cv::Mat& responses,
+                      std::vector<int>* extents = nullptr);
 
 // S at one placement: number of points whose pixel (x + dx, y + dy) holds an accepted code;
 // points outside the image count 0. The definition, used as the oracle.
@@ -95,9 +102,11 @@ int similarityRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const
 
 // S for every reference pixel of `window` (clipped to nothing; the window may reach outside
 // the image): out is CV_16U window.height x window.width, out(r, c) = S at
-// (window.x + c, window.y + r). Fast path over response planes; at most 65535 points.
+// (window.x + c, window.y + r). Fast path over response planes; at most 65535 points. With
+// the extents of computeResponses, each point adds only the part of its row that holds ones
+// (on sparse edge images most of the work).
 void similarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
-                   cv::Mat& out);
+                   cv::Mat& out, std::span<const int> extents = {});
 void similarityMapRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const PlacedPoint> pts,
                       cv::Rect window, cv::Mat& out);
 

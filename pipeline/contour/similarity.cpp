@@ -43,22 +43,30 @@ void placeTemplate(std::span<const ContourPoint> tmpl, double angleDeg, double s
   for (size_t k = 0; k < tmpl.size(); ++k) {
     const ContourPoint& p = tmpl[k];
     const double x = scale * p.x, y = scale * p.y;
-    out[k].dx = static_cast<int>(std::lround(x * c - y * s));
-    out[k].dy = static_cast<int>(std::lround(x * s + y * c));
+    out[k].dx = roundHalfAway(x * c - y * s);
+    out[k].dy = roundHalfAway(x * s + y * c);
     out[k].code = directionCode(static_cast<float>(p.nx * c - p.ny * s), static_cast<float>(p.nx * s + p.ny * c));
   }
 }
 
-void computeResponses(const cv::Mat& dilated, const MatchRule& rule, cv::Mat& responses) {
+void computeResponses(const cv::Mat& dilated, const MatchRule& rule, cv::Mat& responses, std::vector<int>* extents) {
   CV_Assert(dilated.type() == CV_8UC1);
   const int rows = dilated.rows, cols = dilated.cols;
   responses.create(rows * kDirections, cols, CV_8UC1);
+  if (extents) extents->resize(2 * static_cast<size_t>(rows) * kDirections);
   for (int c = 0; c < kDirections; ++c) {
     const std::uint8_t m = rule.accept(c);
     for (int y = 0; y < rows; ++y) {
       const std::uint8_t* s = dilated.ptr<std::uint8_t>(y);
       std::uint8_t* o = responses.ptr<std::uint8_t>(c * rows + y);
       for (int x = 0; x < cols; ++x) o[x] = (s[x] & m) != 0;
+      if (!extents) continue;
+      int first = 0, end = cols;
+      while (first < cols && !o[first]) ++first;
+      while (end > first && !o[end - 1]) --end;
+      int* e = extents->data() + 2 * (static_cast<size_t>(c) * rows + y);
+      e[0] = first;
+      e[1] = end;
     }
   }
 }
@@ -76,8 +84,9 @@ int similarityRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const
 }
 
 void similarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
-                   cv::Mat& out) {
+                   cv::Mat& out, std::span<const int> extents) {
   CV_Assert(responses.type() == CV_8UC1 && responses.rows == imageRows * kDirections && pts.size() <= 65535);
+  CV_Assert(extents.empty() || extents.size() == 2 * static_cast<size_t>(responses.rows));
   out.create(window.height, window.width, CV_16UC1);
   out = cv::Scalar::all(0);  // not setTo(): Mat::setTo allocates a scratch block per call
   const int cols = responses.cols;
@@ -89,9 +98,15 @@ void similarityMap(const cv::Mat& responses, int imageRows, std::span<const Plac
       const int y = window.y + r + p.dy;
       if (y < 0 || y >= imageRows) continue;
       const int x0 = window.x + p.dx;
-      const int c0 = std::max(0, -x0), c1 = std::min(window.width, cols - x0);
+      const int plane = (p.code & 7) * imageRows + y;
+      int lo = 0, hi = cols;  // the columns of the plane row that may hold ones
+      if (!extents.empty()) {
+        lo = extents[2 * static_cast<size_t>(plane)];
+        hi = extents[2 * static_cast<size_t>(plane) + 1];
+      }
+      const int c0 = std::max(0, lo - x0), c1 = std::min(window.width, hi - x0);
       if (c0 >= c1) continue;
-      const std::uint8_t* src = responses.ptr<std::uint8_t>((p.code & 7) * imageRows + y);
+      const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
       for (int c = c0; c < c1; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + src[x0 + c]);
     }
   }

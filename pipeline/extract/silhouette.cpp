@@ -28,8 +28,8 @@ double insideFraction(const cv::Mat& mask, double c, double r, double angleDeg, 
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) {
       const double x = (i + 0.5) * w / nx - w / 2, y = (j + 0.5) * h / ny - h / 2;
-      const int cc = static_cast<int>(std::lround(c + x * cs - y * sn));
-      const int rr = static_cast<int>(std::lround(r + x * sn + y * cs));
+      const int cc = contour::roundHalfAway(c + x * cs - y * sn);
+      const int rr = contour::roundHalfAway(r + x * sn + y * cs);
       if (cc >= 0 && rr >= 0 && cc < mask.cols && rr < mask.rows && mask.at<std::uint8_t>(rr, cc)) ++in;
     }
   return static_cast<double>(in) / (nx * ny);
@@ -103,7 +103,7 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
   if (box.area() == 0 || models_.empty()) return;
   contour::computeEdgeCodes(mask, 100.0f, false, gx_, gy_, codes_);
   contour::dilateCodes(codes_, 1, dilated_);
-  contour::computeResponses(dilated_, rule_, responses_);
+  contour::computeResponses(dilated_, rule_, responses_, &extents_);
   // Views of grow-only buffers, filled with operator= (Mat::setTo allocates per call).
   cv::Mat best = grownView(best_, box.size(), CV_32F), bestAngle = grownView(bestAngle_, box.size(), CV_32S);
   cv::Mat map = grownView(map_, box.size(), CV_16UC1);
@@ -123,7 +123,7 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
     const double k = static_cast<double>(outlines_[m].points.size());
     for (int i = 0; i < n; ++i, ++code) {
       contour::placeTemplate(outlines_[m].points, i * models_[m].periodDeg / n, 1.0, placed_);
-      contour::similarityMap(responses_, mask.rows, placed_, box, map);
+      contour::similarityMap(responses_, mask.rows, placed_, box, map, extents_);
       for (int r = 0; r < box.height; ++r) {
         const std::uint16_t* s = map.ptr<std::uint16_t>(r);
         float* b = best.ptr<float>(r);

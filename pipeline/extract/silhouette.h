@@ -65,6 +65,7 @@ class SilhouetteSearch {
   contour::MatchRule rule_{1, false};
   // Scratch, reused between scenes.
   cv::Mat gx_, gy_, codes_, dilated_, responses_, map_, best_, bestAngle_;  // the last three grow only
+  std::vector<int> extents_;  // of responses_' rows
   std::vector<contour::PlacedPoint> placed_;
   std::vector<int> angleCount_;
 };

@@ -209,7 +209,7 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   contour::computeEdgeCodes(coarse_, static_cast<float>(0.5 * edgeThreshold_ + 0.5 * params_.minContrast), true, cgx_,
                             cgy_, ccodes_);
   contour::dilateCodes(ccodes_, params_.dilation, cdilated_);
-  contour::computeResponses(cdilated_, rule_, cresponses_);
+  contour::computeResponses(cdilated_, rule_, cresponses_, &cextents_);
 }
 
 bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out) const {
@@ -237,7 +237,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   for (int k = -steps; k <= steps; ++k) {
     contour::placeTemplate(w.coarseTmpl, cand.rz + k * kCoarseStepDeg, 1.0, w.placed);
     cv::Mat map = grownView(w.map, window.size(), CV_16UC1);
-    contour::similarityMap(cresponses_, cdilated_.rows, w.placed, window, map);
+    contour::similarityMap(cresponses_, cdilated_.rows, w.placed, window, map, cextents_);
     cv::minMaxLoc(map, nullptr, &w.angleBest[k + steps], nullptr, &w.angleAt[k + steps]);
   }
   // The middle of the run of angles that reach the maximum (dilation makes S flat near it).

@@ -95,6 +95,7 @@ class PositionStage {
   bool viewValid_ = false;  // top_ and its images belong to the scene being positioned
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
   cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_;
+  std::vector<int> cextents_;  // of cresponses_' rows
   // Steady state without allocation: the view-sized Mats above are views of these grow-only
   // buffers (each worker's map grows in place); orderForPicking's scratch.
   std::array<cv::Mat, 13> viewStores_;

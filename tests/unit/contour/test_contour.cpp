@@ -88,17 +88,57 @@ TEST(Similarity, MapMatchesReferenceIncludingImageBorders) {
   std::vector<ContourPoint> tmpl;
   rectangleTemplate(40, 26, 2, 2, tmpl);
   for (const MatchRule rule : {MatchRule{0, false}, MatchRule{1, true}}) {
-    computeResponses(dil, rule, resp);
+    std::vector<int> extents;
+    computeResponses(dil, rule, resp, &extents);
     for (double angle : {0.0, 17.0, -93.5}) {
       std::vector<PlacedPoint> pts;
       placeTemplate(tmpl, angle, 1.01, pts);
       const cv::Rect window(-10, 20, 140, 37);  // partly outside the image
-      cv::Mat fast, ref;
+      cv::Mat fast, clipped, ref;
       similarityMap(resp, dil.rows, pts, window, fast);
+      similarityMap(resp, dil.rows, pts, window, clipped, extents);
       similarityMapRef(dil, rule, pts, window, ref);
       EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle;
+      EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", clipped to the rows' extents";
       EXPECT_EQ(ref.at<std::uint16_t>(5, 60), similarityRef(dil, rule, pts, window.x + 60, window.y + 5));
     }
+  }
+}
+
+TEST(Similarity, RoundHalfAwayIsLround) {
+  for (double v : {0.0, 0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49, -0.49, 7.51, -7.51, 1234.5, -1234.5, 1e9 + 0.5})
+    EXPECT_EQ(roundHalfAway(v), std::lround(v)) << v;
+  for (int i = -4000; i <= 4000; ++i) {
+    const double v = i * 0.0173;
+    EXPECT_EQ(roundHalfAway(v), std::lround(v)) << v;
+  }
+}
+
+// A layer mask's edges are a thin outline: most rows of a plane are empty or hold ones in a
+// short run, which is what the extents clip to.
+TEST(Similarity, MapClippedToRowExtentsMatchesReferenceOnASparseMask) {
+  cv::Mat mask = cv::Mat::zeros(90, 120, CV_8UC1);
+  cv::rectangle(mask, cv::Rect(20, 15, 70, 50), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(mask, cv::Rect(95, 40, 20, 45), cv::Scalar(255), cv::FILLED);
+  cv::Mat gx, gy, codes, dil, resp;
+  computeEdgeCodes(mask, 100, false, gx, gy, codes);
+  dilateCodes(codes, 1, dil);
+  std::vector<ContourPoint> tmpl;
+  rectangleTemplate(70, 50, 1, 0.75, tmpl);
+  const MatchRule rule{1, false};
+  std::vector<int> extents;
+  computeResponses(dil, rule, resp, &extents);
+  int empty = 0;
+  for (size_t k = 0; k < extents.size(); k += 2) empty += extents[k] == extents[k + 1];
+  EXPECT_GT(empty, static_cast<int>(extents.size() / 2) / 4);  // the case the extents are for
+  for (double angle : {0.0, 3.0, 90.0, 181.0}) {
+    std::vector<PlacedPoint> pts;
+    placeTemplate(tmpl, angle, 1.0, pts);
+    const cv::Rect window(-5, -5, 130, 100);
+    cv::Mat clipped, ref;
+    similarityMap(resp, dil.rows, pts, window, clipped, extents);
+    similarityMapRef(dil, rule, pts, window, ref);
+    EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle;
   }
 }
 
