@@ -83,6 +83,42 @@ int similarityRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const
   return s;
 }
 
+namespace {
+
+// A map at most this wide (the positioning's search windows) is summed kNarrowMap columns at
+// a time: a point whose run lies inside its plane row adds it with a fixed trip count, which
+// the compiler turns into a few vector adds; only runs at the image border are clipped.
+constexpr int kNarrowMap = 32;
+
+void narrowSimilarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
+                         cv::Mat& out, std::span<const int> extents) {
+  const int cols = responses.cols;
+  alignas(16) std::uint16_t acc[kNarrowMap];
+  for (int r = 0; r < window.height; ++r) {
+    std::fill_n(acc, kNarrowMap, std::uint16_t{0});
+    for (const PlacedPoint& p : pts) {
+      const int y = window.y + r + p.dy;
+      if (y < 0 || y >= imageRows) continue;
+      const int x0 = window.x + p.dx;
+      const int plane = (p.code & 7) * imageRows + y;
+      if (!extents.empty() && (x0 + window.width <= extents[2 * static_cast<size_t>(plane)] ||
+                               x0 >= extents[2 * static_cast<size_t>(plane) + 1]))
+        continue;  // no one in the run
+      const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
+      if (x0 >= 0 && x0 + kNarrowMap <= cols) {
+        const std::uint8_t* run = src + x0;
+        for (int c = 0; c < kNarrowMap; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + run[c]);
+      } else {
+        const int c0 = std::max(0, -x0), c1 = std::min(window.width, cols - x0);
+        for (int c = c0; c < c1; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + src[x0 + c]);
+      }
+    }
+    std::copy_n(acc, window.width, out.ptr<std::uint16_t>(r));
+  }
+}
+
+}  // namespace
+
 void similarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
                    cv::Mat& out, std::span<const int> extents) {
   CV_Assert(responses.type() == CV_8UC1 && responses.rows == imageRows * kDirections && pts.size() <= 65535);
@@ -90,6 +126,10 @@ void similarityMap(const cv::Mat& responses, int imageRows, std::span<const Plac
   out.create(window.height, window.width, CV_16UC1);
   out = cv::Scalar::all(0);  // not setTo(): Mat::setTo allocates a scratch block per call
   const int cols = responses.cols;
+  if (window.width <= kNarrowMap) {
+    narrowSimilarityMap(responses, imageRows, pts, window, out, extents);
+    return;
+  }
   // Row of the map outer, points inner: the accumulator row stays in L1 while each point adds
   // a contiguous run of its response plane (the linemod "linearised response" idea).
   for (int r = 0; r < window.height; ++r) {

@@ -93,13 +93,20 @@ TEST(Similarity, MapMatchesReferenceIncludingImageBorders) {
     for (double angle : {0.0, 17.0, -93.5}) {
       std::vector<PlacedPoint> pts;
       placeTemplate(tmpl, angle, 1.01, pts);
-      const cv::Rect window(-10, 20, 140, 37);  // partly outside the image
-      cv::Mat fast, clipped, ref;
-      similarityMap(resp, dil.rows, pts, window, fast);
-      similarityMap(resp, dil.rows, pts, window, clipped, extents);
+      // Wide windows partly outside the image, and narrow ones (the positioning's search
+      // windows, summed a fixed run at a time) inside, at either border and past it.
+      for (const cv::Rect window : {cv::Rect(-10, 20, 140, 37), cv::Rect(40, 30, 19, 19), cv::Rect(-12, 5, 19, 25),
+                                    cv::Rect(95, 60, 32, 40), cv::Rect(110, 10, 19, 19), cv::Rect(3, 2, 1, 7)}) {
+        cv::Mat fast, clipped, ref;
+        similarityMap(resp, dil.rows, pts, window, fast);
+        similarityMap(resp, dil.rows, pts, window, clipped, extents);
+        similarityMapRef(dil, rule, pts, window, ref);
+        EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle << ", window " << window;
+        EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", window " << window << ", clipped to the extents";
+      }
+      const cv::Rect window(-10, 20, 140, 37);
+      cv::Mat ref;
       similarityMapRef(dil, rule, pts, window, ref);
-      EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle;
-      EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", clipped to the rows' extents";
       EXPECT_EQ(ref.at<std::uint16_t>(5, 60), similarityRef(dil, rule, pts, window.x + 60, window.y + 5));
     }
   }
@@ -134,11 +141,12 @@ TEST(Similarity, MapClippedToRowExtentsMatchesReferenceOnASparseMask) {
   for (double angle : {0.0, 3.0, 90.0, 181.0}) {
     std::vector<PlacedPoint> pts;
     placeTemplate(tmpl, angle, 1.0, pts);
-    const cv::Rect window(-5, -5, 130, 100);
-    cv::Mat clipped, ref;
-    similarityMap(resp, dil.rows, pts, window, clipped, extents);
-    similarityMapRef(dil, rule, pts, window, ref);
-    EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle;
+    for (const cv::Rect window : {cv::Rect(-5, -5, 130, 100), cv::Rect(45, 30, 19, 19), cv::Rect(100, 50, 25, 25)}) {
+      cv::Mat clipped, ref;
+      similarityMap(resp, dil.rows, pts, window, clipped, extents);
+      similarityMapRef(dil, rule, pts, window, ref);
+      EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", window " << window;
+    }
   }
 }
 
