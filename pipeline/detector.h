@@ -47,10 +47,11 @@ class Detector {
 
   // recognize() in two halves for two threads, which may run them for two different scenes
   // at once. extractCandidates() is the first extraction; positionCandidates() takes its
-  // candidates (`first`, which may be `result`'s own storage of an earlier scene: it is copied
-  // first) and gives what recognize() gives. The positioning half extracts the layer again on
-  // a stage of its own (the height maps, not the costly silhouette search) for the residual
-  // rounds and the neighbour proposals; its timing counts only that extraction.
+  // candidates (`first` is copied before anything else, so it may be storage the caller
+  // overwrites afterwards) and gives what recognize() gives. The positioning half extracts the
+  // layer again on a stage of its own (the height maps, not the costly silhouette search) for
+  // the residual rounds and the neighbour proposals; result.timing.extractMs counts that and
+  // the residual extractions, not extractCandidates().
   Expected<void> extractCandidates(const RangeImage& range, std::vector<Candidate>& first);
   Expected<void> positionCandidates(const RangeImage& range, const cv::Mat& gray, const std::vector<Candidate>& first,
                                     SceneResult& result);

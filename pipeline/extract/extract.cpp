@@ -87,10 +87,8 @@ Expected<void> ExtractStage::extractScene(const RangeImage& range, std::vector<C
   if (out) out->clear();
   layerZ_.reset();
   if (valid == 0) return {};
-  if (auto ok = layerFromRobotPoints(robot_, lo, hi); !ok || !out || !layerZ_) return ok;
-  taken_.clear();
-  resolveLayer(*out);
-  return {};
+  if (out) return extractFromRobotPoints(robot_, lo, hi, *out);
+  return layerFromRobotPoints(robot_, lo, hi);
 }
 
 Expected<void> ExtractStage::extractFromRobotPoints(const cv::Mat& robotPoints, cv::Point2d lo, cv::Point2d hi,
