@@ -2,6 +2,7 @@
 
 #include <thread>
 
+#include "common/files.h"
 #include "drivers/io/projector.h"
 #include "pipeline/runtime/pipeline.h"
 #include "tests/unit/runtime/scenes_fixture.h"
@@ -152,6 +153,48 @@ TEST(Pipeline, ADeadProjectorFailsTheTriggerPromptlyWithProjector) {
   ASSERT_TRUE(rec) << "a failed capture still publishes its scene, so GET reports the error";
   EXPECT_EQ(rec->error.code, Errc::kProjector);
   p.stop();
+  std::filesystem::remove_all(dir);
+}
+
+// The replay camera's STALL file hangs grab() the way a driver stuck in the kernel would; the
+// watchdog's view of it is stalledThreads(): every thread past the window, by name.
+TEST(Pipeline, EveryHungAcquisitionThreadIsNamedUntilItComesBack) {
+  const auto dir = test::makeScenes("pv_pipe_stall", 2);
+  const auto stall = dir / "STALL";
+  Rig rig(dir);
+  ASSERT_TRUE(rig.pipeline->start());
+  auto stages = std::make_shared<test::MarkerStages>();
+  auto id = rig.pipeline->capture(stages);
+  ASSERT_TRUE(id) << id.error().message;
+  ASSERT_TRUE(waitScene(rig.results, *id));
+  constexpr auto kWindow = 300ms;
+  auto waitFor = [&](const std::string& names) {
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    std::string now;
+    while ((now = rig.pipeline->stalledThreads(kWindow)) != names && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(20ms);
+    return now;
+  };
+  EXPECT_EQ(waitFor(""), "");
+
+  ASSERT_TRUE(writeFileAtomic(stall, ""));  // empty: every replay camera hangs
+  auto hung = rig.pipeline->capture(stages);
+  ASSERT_FALSE(hung) << "a capture with both cameras hung";
+  EXPECT_EQ(hung.error().code, Errc::kCamera) << hung.error().message;
+  EXPECT_EQ(waitFor("pv-acq-left, pv-acq-right"), "pv-acq-left, pv-acq-right");
+  EXPECT_FALSE(rig.pipeline->healthy(kWindow));
+
+  ASSERT_TRUE(writeFileAtomic(stall, "left\n"));  // the right camera's grab returns
+  EXPECT_EQ(waitFor("pv-acq-left"), "pv-acq-left");
+
+  std::filesystem::remove(stall);
+  EXPECT_EQ(waitFor(""), "");
+  std::shared_ptr<const SceneRecord> back;
+  for (int k = 0; k < 3 && !back; ++k)  // a frame that was in flight may still be served stale
+    if (auto again = rig.pipeline->capture(stages); again) back = waitScene(rig.results, *again);
+  ASSERT_TRUE(back) << "no scene after the cameras came back";
+  EXPECT_TRUE(back->ok) << back->error.message;
+  rig.pipeline->stop();
   std::filesystem::remove_all(dir);
 }
 
