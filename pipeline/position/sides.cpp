@@ -42,11 +42,12 @@ struct SideGeometry {
   }
 };
 
-// prof[i] += the edge of samples first..last-1 of side g at offset (i - n) * stepPx, i <= 2n.
+// prof[i] += the edge of samples first..last-1 of side g at offset (i - n) * stepPx, i <= 2n,
+// each sample's edge at most `cap`.
 void addSpan(const SideGeometry& g, const cv::Mat& gx, const cv::Mat& gy, int first, int last, int n,
-             const CaliperParams& p, double* prof) {
+             const CaliperParams& p, double cap, double* prof) {
   for (int j = first; j < last; ++j)
-    for (int i = 0; i <= 2 * n; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
+    for (int i = 0; i <= 2 * n; ++i) prof[i] += std::min(cap, g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p));
 }
 
 }  // namespace
@@ -158,6 +159,10 @@ constexpr int kTurnSteps = 3;
 // value of its profile within +-kSharpRangePx of the side's line, summed. An edge leaning
 // across the line spreads over several offsets; at the right angle it stands in one.
 constexpr double kSharpRangePx = 1;
+// Each sample's edge counts at most this many times the minimum magnitude: a neighbour's edge
+// a few pixels beside the face's own, and several times stronger, must not win the angle by
+// lining up along part of the side.
+constexpr double kSharpCap = 8;
 double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, double angleDeg,
                  const CaliperParams& p) {
   contour::Pose2 pose = r.pose;
@@ -169,7 +174,7 @@ double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, d
     if (!r.measured[k % 2]) continue;
     const SideGeometry g(pose, r.width, r.height, k, p);
     prof.fill(0.0);
-    addSpan(g, gx, gy, 0, g.samples, n, p, prof.data());
+    addSpan(g, gx, gy, 0, g.samples, n, p, kSharpCap * p.minMagnitude, prof.data());
     sum += *std::max_element(prof.begin(), prof.begin() + 2 * n + 1) / g.samples;
   }
   return sum;
@@ -205,7 +210,8 @@ double halfPeak(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose
   const int n = static_cast<int>(std::lround(kHalfRangePx / p.stepPx));
   std::array<double, 64> prof{};  // 2 * kHalfRangePx / stepPx + 1 samples
   const int count = 2 * n + 1;
-  addSpan(g, gx, gy, half ? g.samples / 2 : 0, half ? g.samples : g.samples / 2, n, p, prof.data());
+  addSpan(g, gx, gy, half ? g.samples / 2 : 0, half ? g.samples : g.samples / 2, n, p,
+          std::numeric_limits<double>::infinity(), prof.data());
   int best = 0;
   for (int i = 1; i < count; ++i)
     if (prof[i] > prof[best]) best = i;
