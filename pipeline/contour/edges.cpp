@@ -160,6 +160,10 @@ void dilateCodes(const cv::Mat& codes, int radius, cv::Mat& out) {
   CV_Assert(out.data != codes.data || radius == 0);
   const int rows = codes.rows, cols = codes.cols;
   out.create(codes.size(), CV_8UC1);
+  if (radius == 0) {
+    if (out.data != codes.data) codes.copyTo(out);
+    return;
+  }
   // Horizontal pass from the input: one OR of a shifted run per offset (vectorised).
   for (int y = 0; y < rows; ++y) {
     const std::uint8_t* __restrict s = codes.ptr<std::uint8_t>(y);
@@ -170,7 +174,6 @@ void dilateCodes(const cv::Mat& codes, int radius, cv::Mat& out) {
       for (int x = k; x < cols; ++x) o[x] |= s[x - k];
     }
   }
-  if (radius == 0) return;
   // Vertical pass in place, whole rows at a time. Top down, each row takes the `radius` rows
   // below it, which are still the horizontal result; bottom up, each row then takes the row
   // `radius` above it, which is still the top-down result and holds the rest of the window.
