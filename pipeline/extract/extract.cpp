@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/angles.h"
+#include "common/grown_view.h"
 
 namespace pv {
 namespace {
@@ -26,14 +27,8 @@ double rectArea(const std::array<cv::Point2f, 4>& p) {  // shoelace: contourArea
 }
 
 // ---- steady state without allocation: the grid follows the scene's extent, so its Mats are
-// views of buffers that only grow, and the 3x3 morphology is done here (cv::morphologyEx and
-// cv::getStructuringElement allocate on every call).
-
-cv::Mat grownView(cv::Mat& store, cv::Size size, int type) {
-  if (store.type() != type || store.cols < size.width || store.rows < size.height)
-    store.create(std::max(size.height, store.rows), std::max(size.width, store.cols), type);
-  return store(cv::Rect(0, 0, size.width, size.height));
-}
+// views of buffers that only grow (common/grown_view.h), and the 3x3 morphology is done here
+// (cv::morphologyEx and cv::getStructuringElement allocate on every call).
 
 // cv::erode / cv::dilate of a CV_8U mask with a 3x3 rectangle and the default border (pixels
 // outside the image take no part). In place is fine: the row pass ends before the column pass.

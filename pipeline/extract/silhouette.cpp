@@ -6,18 +6,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "common/grown_view.h"
+
 namespace pv::extract {
 namespace {
 
 constexpr int kNmsCells = 2;  // a coarse maximum must be the best within +-2 cells
-
-// A view of `store` of `size` and `type`; `store` is reallocated only to grow, so maps whose
-// size follows the layer's bounding box allocate nothing once the largest box was seen.
-cv::Mat grownView(cv::Mat& store, cv::Size size, int type) {
-  if (store.type() != type || store.cols < size.width || store.rows < size.height)
-    store.create(std::max(size.height, store.rows), std::max(size.width, store.cols), type);
-  return store(cv::Rect(0, 0, size.width, size.height));
-}
 
 }  // namespace
 

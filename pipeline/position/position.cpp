@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "common/angles.h"
+#include "common/grown_view.h"
 #include "pipeline/extract/silhouette.h"
 
 namespace pv {
@@ -28,14 +29,9 @@ constexpr double kNoiseFactor = 3;      // edge threshold >= this times the medi
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
 
 // ---- steady state without allocation: the top view's size follows the candidates, so its
-// Mats are views of buffers that only grow; sorts that must be stable are insertion sorts
-// (std::stable_sort takes a temporary buffer from the heap; the lists are short).
-
-cv::Mat grownView(cv::Mat& store, cv::Size size, int type) {
-  if (store.type() != type || store.cols < size.width || store.rows < size.height)
-    store.create(std::max(size.height, store.rows), std::max(size.width, store.cols), type);
-  return store(cv::Rect(0, 0, size.width, size.height));
-}
+// Mats are views of buffers that only grow (common/grown_view.h); sorts that must be stable
+// are insertion sorts (std::stable_sort takes a temporary buffer from the heap; the lists
+// are short).
 
 template <class T, class Less>
 void insertionSort(std::vector<T>& v, Less less) {
