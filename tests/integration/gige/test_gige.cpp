@@ -257,11 +257,20 @@ TEST_F(Gige, AFrozenCameraInFreeRunIsLostByItsFrameTimeout) {
   EXPECT_EQ(err.code, Errc::kCamera) << err.describe();
 
   left.freeze(false);
-  Expected<void> back = fail(Errc::kCamera, "not tried");
-  for (int i = 0; i < 10 && !back; ++i) back = cam->reopen();
-  ASSERT_TRUE(back) << back.error().describe();
-  auto h = cam->grab(2000ms);
-  ASSERT_TRUE(h) << h.error().describe();
+  // Right after it resumes, the simulator may still expire the control of the session it
+  // lost and take the first reopened one with it. As the pipeline does, a camera that is lost
+  // again is reopened again.
+  Expected<Frame> h = fail(Errc::kTimeout, "not tried");
+  int rounds = 0;  // reopens
+  for (; rounds < 5 && !h; ++rounds) {
+    for (int i = 0; i < 30 && rounds > 0 && cam->state() != CameraState::kLost && !h; ++i) h = cam->grab(300ms);
+    if (h) break;
+    Expected<void> back = fail(Errc::kCamera, "not tried");
+    for (int i = 0; i < 10 && !back; ++i) back = cam->reopen();
+    ASSERT_TRUE(back) << back.error().describe();
+    h = cam->grab(2000ms);
+  }
+  ASSERT_TRUE(h) << "no frame after " << rounds << " reopens: " << h.error().describe();
   EXPECT_TRUE(same(h->image, scenes[0].left));
 }
 
