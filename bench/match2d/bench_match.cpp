@@ -123,10 +123,22 @@ std::vector<Match> unmaskedSweep(const cv::Mat& image, const cv::Mat& templ, dou
 
 }  // namespace
 
+// A positive count from argv[i], or `fallback` when absent; 0 when malformed.
+int countArg(int argc, char** argv, int i, int fallback) {
+  if (argc <= i) return fallback;
+  char* end = nullptr;
+  const long v = std::strtol(argv[i], &end, 10);
+  return end != argv[i] && *end == '\0' && v > 0 && v < 100000 ? static_cast<int>(v) : 0;
+}
+
 int main(int argc, char** argv) {
   cv::setNumThreads(1);
-  const int trials = argc > 1 ? std::atoi(argv[1]) : 6;
-  const int sweepTrials = argc > 2 ? std::atoi(argv[2]) : 1;
+  const int trials = countArg(argc, argv, 1, 6);
+  const int sweepTrials = countArg(argc, argv, 2, 1);
+  if (argc > 3 || trials == 0 || sweepTrials == 0) {
+    std::fprintf(stderr, "usage: bench_match2d [SCENES (6)] [SWEEP_SCENES (1)]: positive counts\n");
+    return 2;
+  }
   cv::Mat box = test::loadGray("box.png");
   if (box.empty()) {
     std::fprintf(stderr, "needs Debian's opencv-doc (box.png)\n");

@@ -26,7 +26,13 @@ static double cpuMs() {
 
 int main(int argc, char** argv) {
   cv::setNumThreads(1);
-  const int scenes = argc > 1 ? std::atoi(argv[1]) : 50;
+  char* end = nullptr;
+  const long parsed = argc > 1 ? std::strtol(argv[1], &end, 10) : 50;
+  if (argc > 2 || (argc > 1 && (end == argv[1] || *end != '\0')) || parsed <= 0 || parsed > 100000) {
+    std::fprintf(stderr, "usage: bench_sort2d [SCENES (50)]: a positive count\n");
+    return 2;
+  }
+  const int scenes = static_cast<int>(parsed);
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "pv_bench_sort2d";
   std::filesystem::create_directories(dir);
   Sort2dJobSpec spec;

@@ -170,6 +170,23 @@ TEST_F(Match2dTest, NccRecoversSubPixelPosesWithNoise) {
   EXPECT_LE(e.deg / e.n, 0.2);
 }
 
+TEST_F(Match2dTest, NccToleratesPartialOcclusion) {
+  MatchParams p;
+  p.minScore = 0.5;
+  auto m = NccMatcher::create(templ_, {}, p);
+  ASSERT_TRUE(m);
+  for (const Match& t : randomPoses(3, 15)) {
+    cv::Mat img = scene(t, 3.0, 10);
+    test::occlude(img, t, templ_.size(), 0.25, 128);
+    auto found = m->find(img);
+    ASSERT_TRUE(found);
+    ASSERT_FALSE(found->empty());
+    EXPECT_LE(std::hypot(found->front().x - t.x, found->front().y - t.y), 0.3);
+    EXPECT_LE(angleDiffDeg(found->front().angle, t.angle), 0.3);
+    EXPECT_LT(found->front().score, 0.95);  // the hidden part does not correlate
+  }
+}
+
 TEST_F(Match2dTest, NccPyramidAgreesWithThePlainSweep) {
   cv::Mat small;
   cv::resize(templ_, small, {}, 0.5, 0.5, cv::INTER_AREA);  // 81 x 56 keeps the sweep short
