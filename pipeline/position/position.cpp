@@ -24,6 +24,15 @@ constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (bo
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
+constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
+constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
+                                        // of its centre (its own sides are further out) ...
+constexpr double kFlapBand = 0.25;      // ... and lines along its length this far from its
+                                        // centre line at least (flap seam and sealing tape)
+// The sides are searched this far (view pixels) either way of the similarity pose: along a
+// row of boxes pressed together the similarity is flat over a few pixels when one short
+// side shows no edge, and the face's true sides may lie that far off.
+constexpr double kCaliperRangePx = 12;
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
@@ -73,7 +82,9 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.models_ = models;
   s.params_ = params;
   s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
-  for (Worker& w : s.workers_) w.caliper.reserve(position::CaliperParams{});
+  position::CaliperParams cp;
+  cp.rangePx = kCaliperRangePx;
+  for (Worker& w : s.workers_) w.caliper.reserve(cp);
   s.rule_ = contour::MatchRule{1, params.polarity == EdgePolarity::kAny};
   // Templates have outward normals (a face darker than its border); a bright face flips them.
   s.flipNormals_ = params.polarity == EdgePolarity::kBrightFace;
@@ -282,6 +293,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   cp.minMagnitude = fp.minMagnitude;
   cp.ignorePolarity = fp.ignorePolarity;
   cp.brightFace = params_.polarity != EdgePolarity::kDarkFace;
+  cp.rangePx = kCaliperRangePx;
   const position::CaliperResult sides =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
@@ -295,17 +307,20 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
         std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
       pose = fit.pose;
   }
-  if (isSplit(cand.modelIndex, pose)) return false;
+  if (isSplit(cand.modelIndex, pose) || crossesSeam(cand.modelIndex, pose)) return false;
   toDetection(cand, pose, score, out);
   return true;
 }
 
 // Support of a straight line segment in the dilated code image: the best fraction of its
 // samples that hold an edge across it, over small shifts and turns (neighbours are jittered).
-double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b) const {
+// With `needed` > 0 it stops at the first shift and turn that reaches that fraction, and
+// gives up on each as soon as it cannot (then the result only says whether it was reached).
+double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed) const {
   const cv::Point2d mid = 0.5 * (a + b), half = 0.5 * (b - a);
   const double len = 2 * std::hypot(half.x, half.y);
   const int n = std::max(4, static_cast<int>(len / 2));
+  const int allowedMisses = needed > 0 ? n - static_cast<int>(std::ceil(needed * n)) : n;
   const contour::MatchRule anyPolarity{1, true};
   double best = 0;
   for (double turn = -kSeamTurnDeg; turn <= kSeamTurnDeg + 1e-9; turn += 1.0) {
@@ -314,17 +329,41 @@ double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b) const {
     const cv::Point2d dir = h * (1.0 / std::hypot(h.x, h.y)), normal(-dir.y, dir.x);
     const std::uint8_t accept = anyPolarity.accept(contour::directionCode(static_cast<float>(normal.x), static_cast<float>(normal.y)));
     for (int off = -kSeamShiftPx; off <= kSeamShiftPx; ++off) {
-      int hits = 0;
-      for (int k = 0; k < n; ++k) {
+      int hits = 0, misses = 0;
+      for (int k = 0; k < n && misses <= allowedMisses; ++k) {
         const double f = 0.8 * (2.0 * (k + 0.5) / n - 1.0);  // the inner 80 % of the segment
         const cv::Point2d p = mid + f * h + off * normal;
         const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
-        if (x >= 0 && y >= 0 && x < dilated_.cols && y < dilated_.rows && (dilated_.at<std::uint8_t>(y, x) & accept)) ++hits;
+        if (x >= 0 && y >= 0 && x < dilated_.cols && y < dilated_.rows && (dilated_.at<std::uint8_t>(y, x) & accept))
+          ++hits;
+        else
+          ++misses;
       }
+      if (misses > allowedMisses) continue;
       best = std::max(best, static_cast<double>(hits) / n);
+      if (needed > 0) return best;
     }
   }
   return best;
+}
+
+// Whether the face at `pose` (view pixels) lies across the seam of two boxes: a straight edge
+// runs across its whole interior. A box top has none across its length (print and labels
+// break off), and along its length only the flap seam and the sealing tape near its centre
+// line. A face that is half of one box and half of its neighbour, or one made of parts of
+// three smaller boxes, has the gap between them inside it.
+bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
+  const ModelConfig& m = models_[model];
+  const double L = m.sizeMm[0] / top_.pxMm, W = m.sizeMm[1] / top_.pxMm;
+  const double ang = deg2rad(pose.angleDeg), c = std::cos(ang), s = std::sin(ang);
+  auto toView = [&](double x, double y) { return cv::Point2d(pose.x + x * c - y * s, pose.y + x * s + y * c); };
+  const double step = 2 * kSeamShiftPx;  // lineSupport looks kSeamShiftPx either way
+  for (double x = -kCrossReach * L; x <= kCrossReach * L; x += step)
+    if (lineSupport(toView(x, -W / 2), toView(x, W / 2), kCrossSupport) >= kCrossSupport) return true;
+  for (double y = kFlapBand * W; y <= kCrossReach * W; y += step)
+    for (double sign : {-1.0, 1.0})
+      if (lineSupport(toView(-L / 2, sign * y), toView(L / 2, sign * y), kCrossSupport) >= kCrossSupport) return true;
+  return false;
 }
 
 // Whether the face at `pose` (view pixels) is really smaller models side by side: for every
