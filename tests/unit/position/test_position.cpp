@@ -14,6 +14,8 @@ namespace {
 struct Face {
   double x, y, rz, z;
   bool label = false;
+  bool tape = false;           // a darker band 48 mm wide along the length, on the centre line
+  double l = 0, w = 0;         // size when not the render's
 };
 
 // A distorted camera 2.6 m above the floor, tilted by 4 degrees, looking down.
@@ -57,9 +59,11 @@ cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, d
       const double t = (f.z - T(2, 3)) / d[2];
       const double x = T(0, 3) + t * d[0] - f.x, y = T(1, 3) + t * d[1] - f.y;
       const double a = deg2rad(f.rz), u = x * std::cos(a) + y * std::sin(a), v = -x * std::sin(a) + y * std::cos(a);
-      if (std::abs(u) <= l / 2 && std::abs(v) <= w / 2 && f.z > bestZ) {
+      const double fl = f.l > 0 ? f.l : l, fw = f.w > 0 ? f.w : w;
+      if (std::abs(u) <= fl / 2 && std::abs(v) <= fw / 2 && f.z > bestZ) {
         bestZ = f.z;
         value = 185;
+        if (f.tape && std::abs(v) < 24) value = 150;
         if (f.label && u > -60 && u < 60 && v > -40 && v < 20) value = 110;
       }
     }
@@ -134,6 +138,27 @@ TEST(Position, RejectsCandidatesWithoutAFaceAndKeepsTheBetterOfAnOverlap) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_NEAR(out[0].x, -100, 0.6);
   EXPECT_NEAR(out[0].rz, 10, 0.15);
+}
+
+// Two boxes of half the model's length pressed together (a 3 mm gap) look like one face of the
+// model: all four of its sides are edges. The gap across its interior gives it away. A true
+// face with sealing tape along its length keeps its place.
+TEST(Position, AFaceAcrossTheSeamOfTwoBoxesIsRejected) {
+  const StereoCalibration calib = makeCalibration();
+  std::vector<Face> faces;
+  for (int i = 0; i < 4; ++i) faces.push_back({-301.5 + i * 203.0, -160, 0, 344, false, true, 200, 300});
+  faces.push_back({0, 200, 0, 344, true, true});  // a true face of the model, taped
+  const cv::Mat gray = render(calib, faces, 400, 300);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Candidate> cands;
+  for (double x : {-200.0, 0.0, 200.0}) cands.push_back(Candidate{0, x - 3, -157, 344, 1});  // two small boxes each
+  cands.push_back(Candidate{0, 4, 196, 344, -1});
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, cands, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, 0, 0.6);
+  EXPECT_NEAR(out[0].y, 200, 0.6);
 }
 
 TEST(Position, ErrorsNameTheImageSize) {
