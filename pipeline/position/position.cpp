@@ -24,6 +24,7 @@ constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (bo
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
+constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
                                         // of its centre (its own sides are further out) ...
@@ -294,10 +295,12 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   cp.ignorePolarity = fp.ignorePolarity;
   cp.brightFace = params_.polarity != EdgePolarity::kDarkFace;
   cp.rangePx = kCaliperRangePx;
-  const position::CaliperResult sides =
+  position::CaliperResult sides =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
-  if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport) return false;
+  if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
+      !reversedSide(pose, m, cp, w, sides))
+    return false;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
   // beside a weak side pull it again. Otherwise the fit refines what S found.
@@ -309,6 +312,32 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   }
   if (isSplit(cand.modelIndex, pose) || crossesSeam(cand.modelIndex, pose)) return false;
   toDetection(cand, pose, score, out);
+  return true;
+}
+
+// A face beside something brighter than itself (a white floor marking, light wrapping) has
+// that side's edge of the other polarity. When it is the only side without support and holds
+// such an edge along most of its length, the face is measured again with either polarity,
+// and `sides` becomes that measurement (or, if it leaves a side unsupported, stays the first
+// one). Whether the face passes.
+bool PositionStage::reversedSide(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp,
+                                 Worker& w, position::CaliperResult& sides) const {
+  if (cp.ignorePolarity) return false;
+  int weak = -1;
+  for (int k = 0; k < 4; ++k)
+    if (sides.support[k] < kMinSideSupport) {
+      if (weak >= 0) return false;
+      weak = k;
+    }
+  position::CaliperParams reversed = cp;
+  reversed.brightFace = !cp.brightFace;
+  if (position::sideSupport(gx_, gy_, sides.pose, sides.width, sides.height, weak, 0.0, reversed) < kReversedSupport)
+    return false;
+  position::CaliperParams either = cp;
+  either.ignorePolarity = true;
+  const position::CaliperResult again =
+      position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
+  if (*std::min_element(again.support.begin(), again.support.end()) >= kMinSideSupport) sides = again;
   return true;
 }
 

@@ -73,6 +73,8 @@ class PositionStage {
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
   void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const;
+  bool reversedSide(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+                    position::CaliperResult& sides) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
   bool crossesSeam(int model, const contour::Pose2& pose) const;

@@ -36,7 +36,12 @@ StereoCalibration makeCalibration() {
 }
 
 // Renders faces at their heights (3x3 supersampled rays through the distorted lens).
-cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, double l, double w) {
+// A floor band brighter than the faces (a white floor marking), robot y in [lo, hi].
+struct Band {
+  double lo = 0, hi = 0;
+};
+
+cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, double l, double w, Band bright = {}) {
   const int ss = 2;
   std::vector<cv::Point2f> px;
   for (int v = 0; v < calib.imageSize.height; ++v)
@@ -54,6 +59,11 @@ cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, d
     const cv::Vec3d d(T(0, 0) * norm[k].x + T(0, 1) * norm[k].y + T(0, 2), T(1, 0) * norm[k].x + T(1, 1) * norm[k].y + T(1, 2),
                       T(2, 0) * norm[k].x + T(2, 1) * norm[k].y + T(2, 2));
     double value = 70;
+    {
+      const double t = -T(2, 3) / d[2];  // the floor, z = 0
+      const double y = T(1, 3) + t * d[1];
+      if (y >= bright.lo && y <= bright.hi) value = 240;
+    }
     double bestZ = -1e9;
     for (const Face& f : faces) {
       const double t = (f.z - T(2, 3)) / d[2];
@@ -159,6 +169,23 @@ TEST(Position, AFaceAcrossTheSeamOfTwoBoxesIsRejected) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_NEAR(out[0].x, 0, 0.6);
   EXPECT_NEAR(out[0].y, 200, 0.6);
+}
+
+// A face whose near side lies against a white floor marking: that side's edge has the other
+// polarity (the face is the darker side of it). The face is still found, where it is.
+TEST(Position, AFaceBesideABrighterMarkingIsFound) {
+  const StereoCalibration calib = makeCalibration();
+  const std::vector<Face> faces = {{20.3, 0.6, 1.2, 344, true, true}};
+  const cv::Mat gray = render(calib, faces, 400, 300, Band{-400, -148});
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Candidate> cands = {Candidate{0, 14, 7, 344, 2.5}};
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, cands, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, 20.3, 0.8);
+  EXPECT_NEAR(out[0].y, 0.6, 0.8);
+  EXPECT_LT(angleDiffDeg(out[0].rz, 1.2, 180), 0.2);
 }
 
 TEST(Position, ErrorsNameTheImageSize) {
