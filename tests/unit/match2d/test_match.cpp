@@ -39,6 +39,21 @@ class Match2dTest : public ::testing::Test {
     for (int i = 0; i < n; ++i) out.push_back({ux(rng), uy(rng), ua(rng), scaleLo == scaleHi ? scaleLo : us(rng), 1});
     return out;
   }
+  // A quarter of each instance hidden by a flat patch: the pose stays within 0.3 px and 0.3
+  // degrees, and the score shows the hidden part (below `maxScore`).
+  template <class Matcher>
+  void expectOccludedPosesKept(const Matcher& m, const std::vector<Match>& poses, unsigned seed, double maxScore) const {
+    for (const Match& t : poses) {
+      cv::Mat img = scene(t, 3.0, seed);
+      test::occlude(img, t, templ_.size(), 0.25, 128);
+      auto found = m.find(img);
+      ASSERT_TRUE(found);
+      ASSERT_FALSE(found->empty());
+      EXPECT_LE(std::hypot(found->front().x - t.x, found->front().y - t.y), 0.3);
+      EXPECT_LE(angleDiffDeg(found->front().angle, t.angle), 0.3);
+      EXPECT_LT(found->front().score, maxScore);
+    }
+  }
   cv::Mat templ_;
 };
 
@@ -142,16 +157,7 @@ TEST_F(Match2dTest, ShapeToleratesPartialOcclusion) {
   p.minScore = 0.6;
   auto m = ShapeMatcher::create(templ_, {}, p);
   ASSERT_TRUE(m);
-  for (const Match& t : randomPoses(4, 13)) {
-    cv::Mat img = scene(t, 3.0, 9);
-    test::occlude(img, t, templ_.size(), 0.25, 128);
-    auto found = m->find(img);
-    ASSERT_TRUE(found);
-    ASSERT_FALSE(found->empty());
-    EXPECT_LE(std::hypot(found->front().x - t.x, found->front().y - t.y), 0.3);
-    EXPECT_LE(angleDiffDeg(found->front().angle, t.angle), 0.3);
-    EXPECT_LT(found->front().score, 0.97);  // the hidden part is not claimed
-  }
+  expectOccludedPosesKept(*m, randomPoses(4, 13), 9, 0.97);
 }
 
 TEST_F(Match2dTest, NccRecoversSubPixelPosesWithNoise) {
@@ -175,16 +181,7 @@ TEST_F(Match2dTest, NccToleratesPartialOcclusion) {
   p.minScore = 0.5;
   auto m = NccMatcher::create(templ_, {}, p);
   ASSERT_TRUE(m);
-  for (const Match& t : randomPoses(3, 15)) {
-    cv::Mat img = scene(t, 3.0, 10);
-    test::occlude(img, t, templ_.size(), 0.25, 128);
-    auto found = m->find(img);
-    ASSERT_TRUE(found);
-    ASSERT_FALSE(found->empty());
-    EXPECT_LE(std::hypot(found->front().x - t.x, found->front().y - t.y), 0.3);
-    EXPECT_LE(angleDiffDeg(found->front().angle, t.angle), 0.3);
-    EXPECT_LT(found->front().score, 0.95);  // the hidden part does not correlate
-  }
+  expectOccludedPosesKept(*m, randomPoses(3, 15), 10, 0.95);
 }
 
 TEST_F(Match2dTest, NccPyramidAgreesWithThePlainSweep) {
