@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstddef>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -24,6 +25,7 @@ constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (bo
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
+constexpr double kReplaceShare = 0.8;   // faces that replace a better one score at least this share of it
 constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
@@ -447,25 +449,70 @@ void PositionStage::toDetection(const Candidate& c, const contour::Pose2& pose, 
   out.imageAngle = rad2deg(std::atan2(-(tip.y - uv.y), tip.x - uv.x));  // counter-clockwise on screen
 }
 
-// Greedy by score within one model: a face that overlaps a better one of the same layer goes.
-void PositionStage::keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const {
+// Whether two detections cannot both be true: on the same layer and overlapping by more than
+// max_overlap of the smaller face.
+bool PositionStage::clashes(const Detection& d, const Detection& k) const {
+  const ModelConfig& m = models_[d.modelIndex];
+  const ModelConfig& mk = models_[k.modelIndex];
+  cv::Point2f a[4], b[4];
+  extract::rectangleCorners(d.x, d.y, d.rz - m.graspRzDeg, m.sizeMm[0], m.sizeMm[1], a);
+  extract::rectangleCorners(k.x, k.y, k.rz - mk.graspRzDeg, mk.sizeMm[0], mk.sizeMm[1], b);
+  return std::abs(k.z - d.z) < 0.5 * std::min(m.sizeMm[2], mk.sizeMm[2]) &&
+         extract::overlapArea(a, b) >
+             params_.maxOverlap * std::min(m.sizeMm[0] * m.sizeMm[1], mk.sizeMm[0] * mk.sizeMm[1]);
+}
+
+double PositionStage::weight(const Detection& d) const {
+  const ModelConfig& m = models_[d.modelIndex];
+  return d.score * m.sizeMm[0] * m.sizeMm[1];
+}
+
+// Greedy by score: a face that overlaps a better one of the same layer goes. Then a kept face
+// that two or more of the faces it displaced would replace is replaced by them, when they
+// clash with no other kept face nor with each other, each scores at least kReplaceShare of
+// it and together they weigh more (score x area). In a block of boxes pressed together, a
+// face offset by half a box has every side on a flap seam or tape and scores as high as the
+// true faces; the two true faces it covers halves of are the better explanation.
+void PositionStage::keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) {
   insertionSort(objects, [](const Detection& a, const Detection& b) { return a.score > b.score; });
-  kept.clear();
-  for (const Detection& d : objects) {
-    const ModelConfig& m = models_[d.modelIndex];
-    cv::Point2f a[4];
-    extract::rectangleCorners(d.x, d.y, d.rz - m.graspRzDeg, m.sizeMm[0], m.sizeMm[1], a);
+  const size_t n = objects.size();
+  keptIndex_.clear();
+  isKept_.assign(n, 0);
+  for (size_t i = 0; i < n; ++i) {
     bool clash = false;
-    for (const Detection& k : kept) {
-      const ModelConfig& mk = models_[k.modelIndex];
-      cv::Point2f b[4];
-      extract::rectangleCorners(k.x, k.y, k.rz - mk.graspRzDeg, mk.sizeMm[0], mk.sizeMm[1], b);
-      if (std::abs(k.z - d.z) < 0.5 * std::min(m.sizeMm[2], mk.sizeMm[2]) &&
-          extract::overlapArea(a, b) > params_.maxOverlap * std::min(m.sizeMm[0] * m.sizeMm[1], mk.sizeMm[0] * mk.sizeMm[1]))
-        clash = true;
+    for (size_t k : keptIndex_) clash = clash || clashes(objects[i], objects[k]);
+    if (!clash) {
+      keptIndex_.push_back(i);
+      isKept_[i] = 1;
     }
-    if (!clash) kept.push_back(d);
   }
+  // Each replacement keeps one face more, so this ends.
+  for (size_t ki = 0; ki < keptIndex_.size(); ++ki) {
+    const Detection& k = objects[keptIndex_[ki]];
+    replacing_.clear();
+    double w = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const Detection& d = objects[i];
+      if (isKept_[i] || d.score < kReplaceShare * k.score || !clashes(d, k)) continue;
+      bool free = true;
+      for (size_t kj = 0; kj < keptIndex_.size() && free; ++kj) free = kj == ki || !clashes(d, objects[keptIndex_[kj]]);
+      for (size_t r : replacing_) free = free && !clashes(d, objects[r]);
+      if (!free) continue;
+      replacing_.push_back(i);
+      w += weight(d);
+    }
+    if (replacing_.size() < 2 || w <= weight(k)) continue;
+    isKept_[keptIndex_[ki]] = 0;
+    keptIndex_.erase(keptIndex_.begin() + static_cast<std::ptrdiff_t>(ki));
+    for (size_t r : replacing_) {
+      keptIndex_.push_back(r);
+      isKept_[r] = 1;
+    }
+    ki = static_cast<size_t>(-1);  // from the start: the kept set has changed
+  }
+  std::sort(keptIndex_.begin(), keptIndex_.end());  // best score first, as before
+  kept.clear();
+  for (size_t k : keptIndex_) kept.push_back(objects[k]);
 }
 
 // Overlapping detections cannot both be true. With one model per layer (the cell's rule), the

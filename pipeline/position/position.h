@@ -72,7 +72,9 @@ class PositionStage {
   bool positionOne(Worker& w, const Candidate& c, Detection& out) const;
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
-  void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept) const;
+  void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept);
+  bool clashes(const Detection& d, const Detection& k) const;
+  double weight(const Detection& d) const;
   bool reversedSide(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                     position::CaliperResult& sides) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0) const;
@@ -92,6 +94,8 @@ class PositionStage {
   std::vector<cv::Point3d> obj_;
   std::vector<cv::Point2d> img_;
   std::vector<Detection> found_, result_, best_, perModel_;
+  std::vector<size_t> keptIndex_, replacing_;  // keepBest's, by index into its objects
+  std::vector<char> isKept_;
   std::vector<const Candidate*> order_, group_;
   std::vector<int> hist_;
   double edgeThreshold_ = 0;

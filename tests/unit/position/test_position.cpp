@@ -16,6 +16,7 @@ struct Face {
   bool label = false;
   bool tape = false;           // a darker band 48 mm wide along the length, on the centre line
   double l = 0, w = 0;         // size when not the render's
+  bool flap = false;           // the flap seam: a dark line 3 mm wide along the length, on the centre line
 };
 
 // A distorted camera 2.6 m above the floor, tilted by 4 degrees, looking down.
@@ -36,12 +37,13 @@ StereoCalibration makeCalibration() {
 }
 
 // Renders faces at their heights (3x3 supersampled rays through the distorted lens).
-// A floor band brighter than the faces (a white floor marking), robot y in [lo, hi].
+// A floor band of another brightness (240: a white floor marking), robot y in [lo, hi].
 struct Band {
-  double lo = 0, hi = 0;
+  double lo = 0, hi = 0, value = 240;
 };
 
-cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, double l, double w, Band bright = {}) {
+cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, double l, double w,
+               const std::vector<Band>& bands = {}) {
   const int ss = 2;
   std::vector<cv::Point2f> px;
   for (int v = 0; v < calib.imageSize.height; ++v)
@@ -62,7 +64,8 @@ cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, d
     {
       const double t = -T(2, 3) / d[2];  // the floor, z = 0
       const double y = T(1, 3) + t * d[1];
-      if (y >= bright.lo && y <= bright.hi) value = 240;
+      for (const Band& b : bands)
+        if (y >= b.lo && y <= b.hi) value = b.value;
     }
     double bestZ = -1e9;
     for (const Face& f : faces) {
@@ -74,6 +77,7 @@ cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, d
         bestZ = f.z;
         value = 185;
         if (f.tape && std::abs(v) < 24) value = 150;
+        if (f.flap && std::abs(v) < 1.5) value = 90;
         if (f.label && u > -60 && u < 60 && v > -40 && v < 20) value = 110;
       }
     }
@@ -176,7 +180,7 @@ TEST(Position, AFaceAcrossTheSeamOfTwoBoxesIsRejected) {
 TEST(Position, AFaceBesideABrighterMarkingIsFound) {
   const StereoCalibration calib = makeCalibration();
   const std::vector<Face> faces = {{20.3, 0.6, 1.2, 344, true, true}};
-  const cv::Mat gray = render(calib, faces, 400, 300, Band{-400, -148});
+  const cv::Mat gray = render(calib, faces, 400, 300, {Band{-400, -148}});
   auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
   ASSERT_TRUE(stage);
   std::vector<Candidate> cands = {Candidate{0, 14, 7, 344, 2.5}};
@@ -186,6 +190,30 @@ TEST(Position, AFaceBesideABrighterMarkingIsFound) {
   EXPECT_NEAR(out[0].x, 20.3, 0.8);
   EXPECT_NEAR(out[0].y, 0.6, 0.8);
   EXPECT_LT(angleDiffDeg(out[0].rz, 1.2, 180), 0.2);
+}
+
+// Two boxes pressed together along their width, each with its flap seam: a face offset by
+// half a box has its long sides on the two flap seams and the gap on its own centre line, and
+// beside the boxes' outer sides lies something almost as bright as they are, so it may score
+// better than each true face. The two true faces replace it.
+TEST(Position, TwoTrueFacesReplaceTheFaceAcrossTheirHalves) {
+  const StereoCalibration calib = makeCalibration();
+  const std::vector<Face> faces = {{10, -151.5, 0, 344}, {10, 151.5, 0, 344}};
+  std::vector<Face> flapped = faces;
+  for (Face& f : flapped) f.flap = true;
+  const cv::Mat gray = render(calib, flapped, 400, 300, {Band{-2000, -303.5, 165}, Band{303.5, 2000, 165}});
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  const std::vector<Candidate> cands = {Candidate{0, 12, 2, 344, 1}, Candidate{0, 14, -145, 344, -1},
+                                        Candidate{0, 7, 155, 344, 1}};
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, cands, out));
+  ASSERT_EQ(out.size(), 2u);
+  for (const Face& f : faces) {
+    bool hit = false;
+    for (const Detection& d : out) hit = hit || std::hypot(d.x - f.x, d.y - f.y) < 1.0;
+    EXPECT_TRUE(hit) << f.y;
+  }
 }
 
 TEST(Position, ErrorsNameTheImageSize) {
