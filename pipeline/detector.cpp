@@ -15,6 +15,8 @@ constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must 
 constexpr double kRepeatShare = 0.3;      // a proposal this close to a known face (share of its width),
 constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate,
 constexpr double kRepeatDeg = 20;         // and this similar in angle repeats it
+constexpr double kProposalOverlap = 0.6;  // share of a proposal that may overlap found faces ...
+constexpr double kSolidScore = 0.95;      // ... of at least this positioning score
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -28,6 +30,24 @@ bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, 
     if (f.modelIndex == c.modelIndex && std::hypot(f.x - c.x, f.y - c.y) < radiusMm &&
         angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < deg)
       return true;
+  return false;
+}
+
+// Whether a proposed face overlaps a confirmed one (found_) of a high score by more than
+// kProposalOverlap. A face of a lower score may itself be false (its sides on the seams of
+// two boxes), and the proposals across it are what replaces it. So may one of a high score
+// that is offset by half a box: each of the two true faces it covers overlaps it by half, and
+// they must still be proposed for the positioning to put them in its place (keepBest).
+bool Detector::overlapsFound(const Candidate& c) const {
+  const ModelConfig& m = models_[c.modelIndex];
+  cv::Point2f a[4], b[4];
+  extract::rectangleCorners(c.x, c.y, c.rz, m.sizeMm[0], m.sizeMm[1], a);
+  for (const Candidate& f : found_) {
+    if (f.score < kSolidScore) continue;
+    const ModelConfig& mf = models_[f.modelIndex];
+    extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
+    if (extract::overlapArea(a, b) > kProposalOverlap * m.sizeMm[0] * m.sizeMm[1]) return true;
+  }
   return false;
 }
 
@@ -177,7 +197,7 @@ void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<
           // its search window; a found face or another proposal settles a wider circle.
           const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
           if (repeats(n, found_, wide, kRepeatDeg) || repeats(n, out, wide, kRepeatDeg) ||
-              repeats(n, tried_, kTriedRadiusMm, kRepeatDeg))
+              repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
             continue;
           n.z = extract.measureHeight(n);  // its own height, not its neighbour's
           out.push_back(n);

@@ -238,6 +238,7 @@ double sideRotationDeg(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult
 }
 
 constexpr double kMinRotationDeg = 0.02;
+constexpr double kNearRangePx = 8;
 
 }  // namespace
 
@@ -266,7 +267,11 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   contour::Pose2 turned = r.pose;
   turned.angleDeg += turn;
   std::array<SidePeaks, 4>& again = sc.again;
-  CaliperResult r2 = measureOnce(gx, gy, turned, w, h, p, profile, hits, again);
+  // Measured once, the sides lie within a few pixels of their edges: the later
+  // measurements search kNearRangePx either way at most.
+  CaliperParams near = p;
+  near.rangePx = std::min(p.rangePx, kNearRangePx);
+  CaliperResult r2 = measureOnce(gx, gy, turned, w, h, near, profile, hits, again);
   if (r2.measured[0] + r2.measured[1] < r.measured[0] + r.measured[1]) return r;
   // Close to the edges now: the two halves of each side give the last tenths of a degree.
   const double fine = sideRotationDeg(gx, gy, r2, p);
@@ -274,7 +279,7 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
     turned = r2.pose;
     turned.angleDeg += fine;
     std::array<SidePeaks, 4>& last = sc.last;
-    CaliperResult r3 = measureOnce(gx, gy, turned, w, h, p, profile, hits, last);
+    CaliperResult r3 = measureOnce(gx, gy, turned, w, h, near, profile, hits, last);
     if (r3.measured[0] + r3.measured[1] >= r2.measured[0] + r2.measured[1]) {
       peaks = last;  // copies into vectors that keep their capacity
       return r3;

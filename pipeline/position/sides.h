@@ -83,7 +83,8 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 // the nominal size; an axis with no such pair keeps the predicted sides (measured = false).
 // Then the angle: the rectangle turned to where its measured sides are sharpest (+-3
 // degrees), measured again, and turned by the tilt its sides' halves still show (the last
-// tenths of a degree). scratch.peaks: the peaks of the final measurement.
+// tenths of a degree). The first measurement searches rangePx; the two after it 8 px at most.
+// scratch.peaks: the peaks of the final measurement.
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& params, CaliperScratch& scratch);
 
