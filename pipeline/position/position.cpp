@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 
 #include <opencv2/imgproc.hpp>
 
@@ -25,7 +25,6 @@ constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (bo
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
-constexpr double kReplaceShare = 0.8;   // faces that replace a better one score at least this share of it
 constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
@@ -36,6 +35,7 @@ constexpr double kFlapBand = 0.25;      // ... and lines along its length this f
 // row of boxes pressed together the similarity is flat over a few pixels when one short
 // side shows no edge, and the face's true sides may lie that far off.
 constexpr double kCaliperRangePx = 12;
+constexpr double kReplaceShare = 0.8;   // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
