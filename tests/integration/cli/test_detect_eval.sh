@@ -11,8 +11,9 @@ fail() { echo "FAIL: $*" >&2; exit 1; }
 
 # eval --json: the figures users rely on. Bounds: every figure present, the matched objects
 # within the handling tolerance, the mean errors within the targets. The found, false and
-# success bounds guard the recognition's present level on these six dense scenes (55 of 56
-# found, 1 false, 5 of 6 scenes right); the targets are in docs/recognition.md.
+# success bounds guard the recognition's present level on these six dense scenes (56 of 56
+# found, none false, 6 of 6 scenes right) with one box to spare; the targets are in
+# docs/recognition.md.
 "$PV" eval --config "$tmp/ds/cell.yaml" "$tmp/ds" --json > "$tmp/eval.json"
 python3 - "$tmp/eval.json" <<'PY'
 import json, sys
@@ -22,12 +23,12 @@ for k in ("scenes", "success_rate", "position_error_mm", "angle_error_deg", "z_e
     assert k in j, k
 assert j["scenes"] == 6 and j["errors"] == 0, j
 found = j["truth_objects"] - j["missed_objects"]
-assert found >= 0.9 * j["truth_objects"], ("found", found, "of", j["truth_objects"])
-assert j["success_rate"] >= 50, j["success_rate"]
+assert found >= j["truth_objects"] - 1, ("found", found, "of", j["truth_objects"])
+assert j["success_rate"] >= 80, j["success_rate"]
 assert j["position_error_mm"]["max"] <= 5 and j["position_error_mm"]["mean"] <= 1.0, j["position_error_mm"]
 assert j["angle_error_deg"]["max"] <= 1 and j["angle_error_deg"]["mean"] <= 0.2, j["angle_error_deg"]
 assert j["z_error_mm"]["max"] <= 5, j["z_error_mm"]
-assert j["false_objects"] <= 3, j["false_objects"]
+assert j["false_objects"] <= 1, j["false_objects"]
 PY
 
 # detect: one JSON line per scene, objects with the contract's fields.
