@@ -36,12 +36,13 @@ StereoCalibration makeCalibration() {
   return c;
 }
 
-// Renders faces at their heights (3x3 supersampled rays through the distorted lens).
 // A floor band of another brightness (240: a white floor marking), robot y in [lo, hi].
 struct Band {
   double lo = 0, hi = 0, value = 240;
 };
 
+// Renders faces at their heights (2x2 supersampled rays through the distorted lens) on the
+// floor (70) and its bands.
 cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, double l, double w,
                const std::vector<Band>& bands = {}) {
   const int ss = 2;
