@@ -541,7 +541,7 @@ void PositionStage::resolveOverlaps(std::vector<Detection>& objects) {
       if (perModel_.empty()) continue;
       keepBest(perModel_, found_);
       double q = 0;
-      for (const Detection& d : found_) q += d.score * models_[m].sizeMm[0] * models_[m].sizeMm[1];
+      for (const Detection& d : found_) q += weight(d);
       if (q > bestQ) {
         bestQ = q;
         best_ = found_;
