@@ -15,6 +15,7 @@ namespace pv {
 namespace {
 
 constexpr double kCoarseStepDeg = 1.0;  // rotation step of the coarse search
+constexpr int kExtraSteps = 6;          // ... which may grow this many steps past the window
 constexpr double kFineStepDeg = 0.5;    // ... and of the fine one, over +-1 coarse step
 constexpr int kFineShiftPx = 2;         // fine translation window, +- full-resolution pixels
 constexpr double kMarginMm = 15;        // view border beyond the search window
@@ -26,6 +27,14 @@ constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
 constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
+// A candidate whose whole silhouette outline lies on the layer boundary in the range image is
+// a box standing alone on its layer: no neighbour's edge lies beside its sides.
+constexpr double kIsolatedBoundary = 0.95;
+constexpr double kIsolatedInside = 0.9;
+// Such a face may stand on a background that is brighter than it along parts of its sides
+// (pallet boards, a floor marking): its similarity may be this low, and its sides are
+// measured with either polarity when some have no support.
+constexpr double kIsolatedScore = 0.5;
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
                                         // of its centre (its own sides are further out) ...
@@ -39,6 +48,8 @@ constexpr double kReplaceShare = 0.8;   // faces that replace a better one score
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
+
+bool isolatedInRange(const Candidate& c) { return c.score >= kIsolatedBoundary && c.inside >= kIsolatedInside; }
 
 // ---- steady state without allocation: the top view's size follows the candidates, so its
 // Mats are views of buffers that only grow (common/grown_view.h); sorts that must be stable
@@ -242,27 +253,50 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   const cv::Rect window(static_cast<int>(std::lround(at.x / 2)) - half, static_cast<int>(std::lround(at.y / 2)) - half,
                         2 * half + 1, 2 * half + 1);
   const int steps = static_cast<int>(std::ceil(params_.searchDeg / kCoarseStepDeg));
-  w.angleBest.resize(2 * steps + 1);
-  w.angleAt.resize(2 * steps + 1);
-  for (int k = -steps; k <= steps; ++k) {
+  // angleBest[i], angleAt[i]: the best S and where, at angle cand.rz + (lo + i) steps.
+  w.angleBest.clear();
+  w.angleAt.clear();
+  auto coarseAt = [&](int k, bool front) {
     contour::placeTemplate(w.coarseTmpl, cand.rz + k * kCoarseStepDeg, 1.0, w.placed);
     cv::Mat map = grownView(w.map, window.size(), CV_16UC1);
     contour::similarityMap(cresponses_, cdilated_.rows, w.placed, window, map, cextents_);
-    cv::minMaxLoc(map, nullptr, &w.angleBest[k + steps], nullptr, &w.angleAt[k + steps]);
+    double v = 0;
+    cv::Point p;
+    cv::minMaxLoc(map, nullptr, &v, nullptr, &p);
+    w.angleBest.insert(front ? w.angleBest.begin() : w.angleBest.end(), v);
+    w.angleAt.insert(front ? w.angleAt.begin() : w.angleAt.end(), p);
+  };
+  int lo = -steps, hi = steps;
+  for (int k = lo; k <= hi; ++k) coarseAt(k, false);
+  // The run of angles that reach the maximum. Where it touches an end of the window, the
+  // candidate's angle was further off than the window allows (extraction on a blob of boxes
+  // pressed together): the window grows that way, up to kExtraSteps more.
+  double best = 0;
+  int first = 0, last = 0;
+  for (;;) {
+    best = *std::max_element(w.angleBest.begin(), w.angleBest.end());
+    first = 0;
+    while (w.angleBest[first] < best) ++first;
+    last = first;
+    while (last + 1 < static_cast<int>(w.angleBest.size()) && w.angleBest[last + 1] >= best) ++last;
+    if (best <= 0) break;
+    if (first == 0 && lo > -steps - kExtraSteps) {
+      coarseAt(--lo, true);
+    } else if (last == hi - lo && hi < steps + kExtraSteps) {
+      coarseAt(++hi, false);
+    } else {
+      break;
+    }
   }
-  // The middle of the run of angles that reach the maximum (dilation makes S flat near it).
-  const double best = *std::max_element(w.angleBest.begin(), w.angleBest.end());
-  int first = 0;
-  while (w.angleBest[first] < best) ++first;
-  int last = first;
-  while (last + 1 < static_cast<int>(w.angleBest.size()) && w.angleBest[last + 1] >= best) ++last;
+  // The middle of the run (dilation makes S flat near the maximum).
   const int mid = (first + last) / 2;
-  const double bestAngle = cand.rz + (mid - steps) * kCoarseStepDeg;
+  const double bestAngle = cand.rz + (lo + mid) * kCoarseStepDeg;
   const cv::Point bestAt = w.angleAt[mid] + window.tl();
   if (best <= 0) return false;
   // True/false is decided at the coarse level, where area averaging has halved the noise.
   const double score = best / static_cast<double>(w.coarseTmpl.size());
-  if (score < params_.minScore) return false;
+  const bool isolated = isolatedInRange(cand);
+  if (score < (isolated ? std::min(params_.minScore, kIsolatedScore) : params_.minScore)) return false;
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
@@ -301,7 +335,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
-      !reversedSide(pose, m, cp, w, sides))
+      !eitherPolarity(pose, m, cp, w, sides, isolated))
     return false;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
@@ -319,28 +353,33 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
 
 // A face beside something brighter than itself (a white floor marking, light wrapping) has
 // that side's edge of the other polarity. When it is the only side without support and holds
-// such an edge along most of its length, the face is measured again with either polarity,
-// and `sides` becomes that measurement (or, if it leaves a side unsupported, stays the first
-// one). Whether the face passes.
-bool PositionStage::reversedSide(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp,
-                                 Worker& w, position::CaliperResult& sides) const {
+// such an edge along most of its length, or when the face stands alone on its layer
+// (`isolated`: no neighbour's edge of the other polarity lies beside it), the face is measured
+// again with either polarity, and `sides` becomes that measurement. Whether the face passes:
+// for a face alone, whether every side of the new measurement has support; otherwise, if the
+// new measurement leaves a side unsupported, `sides` stays the first one.
+bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp,
+                                 Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (cp.ignorePolarity) return false;
-  int weak = -1;
-  for (int k = 0; k < 4; ++k)
-    if (sides.support[k] < kMinSideSupport) {
-      if (weak >= 0) return false;
-      weak = k;
-    }
-  position::CaliperParams reversed = cp;
-  reversed.brightFace = !cp.brightFace;
-  if (position::sideSupport(gx_, gy_, sides.pose, sides.width, sides.height, weak, 0.0, reversed) < kReversedSupport)
-    return false;
+  if (!isolated) {
+    int weak = -1;
+    for (int k = 0; k < 4; ++k)
+      if (sides.support[k] < kMinSideSupport) {
+        if (weak >= 0) return false;
+        weak = k;
+      }
+    position::CaliperParams reversed = cp;
+    reversed.brightFace = !cp.brightFace;
+    if (position::sideSupport(gx_, gy_, sides.pose, sides.width, sides.height, weak, 0.0, reversed) < kReversedSupport)
+      return false;
+  }
   position::CaliperParams either = cp;
   either.ignorePolarity = true;
   const position::CaliperResult again =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
-  if (*std::min_element(again.support.begin(), again.support.end()) >= kMinSideSupport) sides = again;
-  return true;
+  const bool supported = *std::min_element(again.support.begin(), again.support.end()) >= kMinSideSupport;
+  if (supported) sides = again;
+  return supported || !isolated;
 }
 
 // Support of a straight line segment in the dilated code image: the best fraction of its

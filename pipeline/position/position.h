@@ -75,8 +75,8 @@ class PositionStage {
   void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept);
   bool clashes(const Detection& d, const Detection& k) const;
   double weight(const Detection& d) const;
-  bool reversedSide(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
-                    position::CaliperResult& sides) const;
+  bool eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+                    position::CaliperResult& sides, bool isolated) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
   bool crossesSeam(int model, const contour::Pose2& pose) const;

@@ -154,6 +154,7 @@ CaliperResult measureOnce(const cv::Mat& gx, const cv::Mat& gy, const contour::P
 
 constexpr double kTurnStepDeg = 1.0;
 constexpr int kTurnSteps = 3;
+constexpr int kExtraTurnSteps = 3;
 
 // Sharpness of the measured sides at a trial angle: per side of a measured axis, the highest
 // value of its profile within +-kSharpRangePx of the side's line, summed. An edge leaning
@@ -181,15 +182,29 @@ double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, d
 }
 
 // The angle of the sharpest sides: a coarse scan of kTurnSteps x kTurnStepDeg either way,
-// then the step halved twice around the best, a parabola through the last three.
+// continued up to kExtraTurnSteps further while the sharpest lies at its end (the similarity
+// search may end a few degrees off where a side shows little edge), then the step halved
+// twice around the best, a parabola through the last three.
 double sharpestAngle(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, const CaliperParams& p) {
-  double step = kTurnStepDeg, centre = r.pose.angleDeg;
-  int best = 0;
-  std::array<double, 2 * kTurnSteps + 1> v{};
-  for (int i = -kTurnSteps; i <= kTurnSteps; ++i) v[i + kTurnSteps] = sharpness(gx, gy, r, centre + i * step, p);
-  for (int i = 1; i < 2 * kTurnSteps + 1; ++i)
-    if (v[i] > v[best]) best = i;
-  centre += (best - kTurnSteps) * step;
+  double step = kTurnStepDeg, centre = r.pose.angleDeg, bestValue = -1;
+  int lo = -kTurnSteps, hi = kTurnSteps, best = 0;
+  auto trial = [&](int i) {
+    const double v = sharpness(gx, gy, r, centre + i * step, p);
+    if (v <= bestValue) return false;
+    bestValue = v;
+    best = i;
+    return true;
+  };
+  for (int i = lo; i <= hi; ++i) trial(i);
+  for (bool better = true; better;) {
+    if (best == lo && lo > -kTurnSteps - kExtraTurnSteps)
+      better = trial(--lo);
+    else if (best == hi && hi < kTurnSteps + kExtraTurnSteps)
+      better = trial(++hi);
+    else
+      better = false;
+  }
+  centre += best * step;
   for (int round = 0; round < 2; ++round) {
     step /= 2;
     const double fm = sharpness(gx, gy, r, centre - step, p), f0 = sharpness(gx, gy, r, centre, p),
@@ -239,6 +254,7 @@ double sideRotationDeg(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult
 
 constexpr double kMinRotationDeg = 0.02;
 constexpr double kNearRangePx = 8;
+constexpr int kTurnPasses = 2;
 
 }  // namespace
 
@@ -261,32 +277,37 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   if (!r.measured[0] && !r.measured[1]) return r;
   // The angle of the similarity search is good to a degree or two: a side of 300 px then
   // leans across its edge by several pixels. Turned to where the sides are sharpest,
-  // measured again.
-  const double turn = sharpestAngle(gx, gy, r, p) - r.pose.angleDeg;
-  if (std::abs(turn) < kMinRotationDeg) return r;
-  contour::Pose2 turned = r.pose;
-  turned.angleDeg += turn;
-  std::array<SidePeaks, 4>& again = sc.again;
-  // Measured once, the sides lie within a few pixels of their edges: the later
-  // measurements search kNearRangePx either way at most.
+  // measured again. Measured once, the sides lie within a few pixels of their edges: the
+  // later measurements search kNearRangePx either way at most. A turn past the first scan
+  // started from sides measured far off their angle: turned from the new measurement once more.
   CaliperParams near = p;
   near.rangePx = std::min(p.rangePx, kNearRangePx);
-  CaliperResult r2 = measureOnce(gx, gy, turned, w, h, near, profile, hits, again);
-  if (r2.measured[0] + r2.measured[1] < r.measured[0] + r.measured[1]) return r;
+  bool turned = false;
+  for (int pass = 0; pass < kTurnPasses; ++pass) {
+    const double turn = sharpestAngle(gx, gy, r, p) - r.pose.angleDeg;
+    if (std::abs(turn) < kMinRotationDeg) break;
+    contour::Pose2 at = r.pose;
+    at.angleDeg += turn;
+    const CaliperResult t = measureOnce(gx, gy, at, w, h, near, profile, hits, sc.again);
+    if (t.measured[0] + t.measured[1] < r.measured[0] + r.measured[1]) break;
+    r = t;
+    std::swap(peaks, sc.again);  // vector by vector: no allocation
+    turned = true;
+    if (std::abs(turn) < kTurnSteps * kTurnStepDeg) break;
+  }
+  if (!turned) return r;
   // Close to the edges now: the two halves of each side give the last tenths of a degree.
-  const double fine = sideRotationDeg(gx, gy, r2, p);
+  const double fine = sideRotationDeg(gx, gy, r, p);
   if (std::abs(fine) >= kMinRotationDeg && std::abs(fine) < kTurnStepDeg) {
-    turned = r2.pose;
-    turned.angleDeg += fine;
-    std::array<SidePeaks, 4>& last = sc.last;
-    CaliperResult r3 = measureOnce(gx, gy, turned, w, h, near, profile, hits, last);
-    if (r3.measured[0] + r3.measured[1] >= r2.measured[0] + r2.measured[1]) {
-      peaks = last;  // copies into vectors that keep their capacity
-      return r3;
+    contour::Pose2 at = r.pose;
+    at.angleDeg += fine;
+    const CaliperResult t = measureOnce(gx, gy, at, w, h, near, profile, hits, sc.last);
+    if (t.measured[0] + t.measured[1] >= r.measured[0] + r.measured[1]) {
+      std::swap(peaks, sc.last);
+      return t;
     }
   }
-  peaks = again;
-  return r2;
+  return r;
 }
 
 }  // namespace pv::position

@@ -41,7 +41,7 @@ struct SidePeaks {
 };
 
 // Buffers of measureRectangle, reused from call to call (one per thread that measures):
-// profile and hits of one side, and the peaks of the three measurements it makes.
+// profile and hits of one side, and the peaks of the measurements it makes.
 struct CaliperScratch {
   std::vector<double> profile, hits;
   std::array<SidePeaks, 4> peaks, again, last;  // peaks: those of the final measurement
@@ -82,9 +82,10 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 // Measures the rectangle: per axis the innermost pair of peaks whose distance matches
 // the nominal size; an axis with no such pair keeps the predicted sides (measured = false).
 // Then the angle: the rectangle turned to where its measured sides are sharpest (+-3
-// degrees), measured again, and turned by the tilt its sides' halves still show (the last
-// tenths of a degree). The first measurement searches rangePx; the two after it 8 px at most.
-// scratch.peaks: the peaks of the final measurement.
+// degrees, further while they get sharper, up to +-6), measured again (and, after a turn of
+// 3 degrees or more, turned and measured once more from there), and turned by the tilt its
+// sides' halves still show (the last tenths of a degree). The first measurement searches
+// rangePx; the ones after it 8 px at most. scratch.peaks: the peaks of the final measurement.
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& params, CaliperScratch& scratch);
 

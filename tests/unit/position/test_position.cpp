@@ -217,6 +217,54 @@ TEST(Position, TwoTrueFacesReplaceTheFaceAcrossTheirHalves) {
   }
 }
 
+// Extraction on a blob of boxes pressed together may give a candidate's angle further off than
+// the rotation window (search_deg, 6): where the similarity is best at the window's end, the
+// window grows that way.
+TEST(Position, ACandidateFurtherOffThanTheAngleWindowIsFound) {
+  const StereoCalibration calib = makeCalibration();
+  const std::vector<Face> faces = {{-30.2, 40.7, 1.6, 344, true, true}};
+  const cv::Mat gray = render(calib, faces, 400, 300);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  for (double off : {-10.5, 10.0}) {
+    const std::vector<Candidate> cands = {Candidate{0, -26, 36, 344, 1.6 + off}};
+    std::vector<Detection> out;
+    ASSERT_TRUE(stage->position(gray, cands, out));
+    ASSERT_EQ(out.size(), 1u) << off;
+    EXPECT_NEAR(out[0].x, -30.2, 0.6) << off;
+    EXPECT_NEAR(out[0].y, 40.7, 0.6) << off;
+    EXPECT_LT(angleDiffDeg(out[0].rz, 1.6, 180), 0.15) << off;
+  }
+}
+
+// A box alone on an empty pallet: its long sides lie on boards brighter than the box, its
+// short sides cross boards and the darker gaps between them, so every side's edge changes
+// polarity or has the other one. With the range image's word that the box stands alone (its
+// whole silhouette outline on the layer boundary) it is found, measured with either polarity;
+// without it, such a face is not taken.
+TEST(Position, ABoxAloneOnPalletBoardsIsFound) {
+  const StereoCalibration calib = makeCalibration();
+  const std::vector<Face> faces = {{15.4, -4.8, -1.1, 344, true}};
+  std::vector<Band> boards;
+  for (double y = -420; y < 420; y += 100) boards.push_back(Band{y, y + 65, 235});  // 65 mm boards, 35 mm gaps
+  const cv::Mat gray = render(calib, faces, 400, 300, boards);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  Candidate alone{0, 10, 1, 344, 0.5};
+  alone.score = 0.99;
+  alone.inside = 0.98;
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, {alone}, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, 15.4, 0.8);
+  EXPECT_NEAR(out[0].y, -4.8, 0.8);
+  EXPECT_LT(angleDiffDeg(out[0].rz, -1.1, 180), 0.2);
+  Candidate inBlob = alone;
+  inBlob.score = 0.6;
+  ASSERT_TRUE(stage->position(gray, {inBlob}, out));
+  EXPECT_TRUE(out.empty());
+}
+
 TEST(Position, ErrorsNameTheImageSize) {
   const StereoCalibration calib = makeCalibration();
   auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});

@@ -115,6 +115,15 @@ TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
     EXPECT_NEAR(t.pose.x, 210.0, 0.25) << off;
     EXPECT_NEAR(t.pose.y, 180.0, 0.25) << off;
   }
+  // Predicted more than the turn scan's 3 degrees off (the similarity search ends there when a
+  // side shows little edge): the scan goes on while the sides get sharper.
+  for (double off : {-4.5, 4.5}) {
+    const CaliperResult t = measureRectangle(gx, gy, {211.0, 179.0, a + off}, w, h, p, sc);
+    EXPECT_TRUE(t.measured[0] && t.measured[1]) << off;
+    EXPECT_NEAR(t.pose.angleDeg, a, 0.1) << off;
+    EXPECT_NEAR(t.pose.x, 210.0, 0.25) << off;
+    EXPECT_NEAR(t.pose.y, 180.0, 0.25) << off;
+  }
 }
 
 TEST(Caliper, PartOfABiggerFaceHasASideWithoutSupport) {
