@@ -386,18 +386,22 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
 // samples that hold an edge across it, over small shifts and turns (neighbours are jittered).
 // With `needed` > 0 it stops at the first shift and turn that reaches that fraction, and
 // gives up on each as soon as it cannot (then the result only says whether it was reached).
-double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed) const {
+// `polarity` 0 takes an edge of either polarity; +1 only gradients along the line's normal
+// (the left-hand normal from a to b), -1 only against it.
+double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed, int polarity) const {
   const cv::Point2d mid = 0.5 * (a + b), half = 0.5 * (b - a);
   const double len = 2 * std::hypot(half.x, half.y);
   const int n = std::max(4, static_cast<int>(len / 2));
   const int allowedMisses = needed > 0 ? n - static_cast<int>(std::ceil(needed * n)) : n;
-  const contour::MatchRule anyPolarity{1, true};
+  const contour::MatchRule rule{1, polarity == 0};
   double best = 0;
   for (double turn = -kSeamTurnDeg; turn <= kSeamTurnDeg + 1e-9; turn += 1.0) {
     const double t = deg2rad(turn), c = std::cos(t), s = std::sin(t);
     const cv::Point2d h(half.x * c - half.y * s, half.x * s + half.y * c);
     const cv::Point2d dir = h * (1.0 / std::hypot(h.x, h.y)), normal(-dir.y, dir.x);
-    const std::uint8_t accept = anyPolarity.accept(contour::directionCode(static_cast<float>(normal.x), static_cast<float>(normal.y)));
+    const double sign = polarity < 0 ? -1.0 : 1.0;
+    const std::uint8_t accept =
+        rule.accept(contour::directionCode(static_cast<float>(sign * normal.x), static_cast<float>(sign * normal.y)));
     for (int off = -kSeamShiftPx; off <= kSeamShiftPx; ++off) {
       int hits = 0, misses = 0;
       for (int k = 0; k < n && misses <= allowedMisses; ++k) {
@@ -418,21 +422,26 @@ double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed) c
 }
 
 // Whether the face at `pose` (view pixels) lies across the seam of two boxes: a straight edge
-// runs across its whole interior. A box top has none across its length (print and labels
-// break off), and along its length only the flap seam and the sealing tape near its centre
-// line. A face that is half of one box and half of its neighbour, or one made of parts of
-// three smaller boxes, has the gap between them inside it.
+// of one polarity runs across its whole interior (a flank of the dark gap between them, or the
+// step between two boxes of different brightness). A box top has none across its length
+// (print and labels break off, and a row of print in line with a label's edge changes
+// polarity where one ends and the other begins), and along its length only the flap seam and
+// the sealing tape near its centre line. A face that is half of one box and half of its
+// neighbour, or one made of parts of three smaller boxes, has the gap between them inside it.
 bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
   const ModelConfig& m = models_[model];
   const double L = m.sizeMm[0] / top_.pxMm, W = m.sizeMm[1] / top_.pxMm;
   const double ang = deg2rad(pose.angleDeg), c = std::cos(ang), s = std::sin(ang);
   auto toView = [&](double x, double y) { return cv::Point2d(pose.x + x * c - y * s, pose.y + x * s + y * c); };
   const double step = 2 * kSeamShiftPx;  // lineSupport looks kSeamShiftPx either way
+  auto seam = [&](cv::Point2d a, cv::Point2d b) {
+    return lineSupport(a, b, kCrossSupport, 1) >= kCrossSupport || lineSupport(a, b, kCrossSupport, -1) >= kCrossSupport;
+  };
   for (double x = -kCrossReach * L; x <= kCrossReach * L; x += step)
-    if (lineSupport(toView(x, -W / 2), toView(x, W / 2), kCrossSupport) >= kCrossSupport) return true;
+    if (seam(toView(x, -W / 2), toView(x, W / 2))) return true;
   for (double y = kFlapBand * W; y <= kCrossReach * W; y += step)
     for (double sign : {-1.0, 1.0})
-      if (lineSupport(toView(-L / 2, sign * y), toView(L / 2, sign * y), kCrossSupport) >= kCrossSupport) return true;
+      if (seam(toView(-L / 2, sign * y), toView(L / 2, sign * y))) return true;
   return false;
 }
 

@@ -17,6 +17,7 @@ struct Face {
   bool tape = false;           // a darker band 48 mm wide along the length, on the centre line
   double l = 0, w = 0;         // size when not the render's
   bool flap = false;           // the flap seam: a dark line 3 mm wide along the length, on the centre line
+  bool printRow = false;       // a white label and a row of dark print, their edges in line
 };
 
 // A distorted camera 2.6 m above the floor, tilted by 4 degrees, looking down.
@@ -80,6 +81,8 @@ cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, d
         if (f.tape && std::abs(v) < 24) value = 150;
         if (f.flap && std::abs(v) < 1.5) value = 90;
         if (f.label && u > -60 && u < 60 && v > -40 && v < 20) value = 110;
+        if (f.printRow && u > -172 && u < 0 && v > -100 && v < -60) value = 235;
+        if (f.printRow && u >= 0 && u < 172 && v > -100 && v < -88) value = 90;
       }
     }
     const int idx = static_cast<int>(k) / (ss * ss);
@@ -191,6 +194,23 @@ TEST(Position, AFaceBesideABrighterMarkingIsFound) {
   EXPECT_NEAR(out[0].x, 20.3, 0.8);
   EXPECT_NEAR(out[0].y, 0.6, 0.8);
   EXPECT_LT(angleDiffDeg(out[0].rz, 1.2, 180), 0.2);
+}
+
+// A white label and a row of print beside it, their upper edges on one line across the
+// face's length: an edge all along it, but one that changes polarity where the label ends. A
+// seam between two boxes keeps its polarity; the face is found.
+TEST(Position, ALabelInLineWithPrintIsNoSeam) {
+  const StereoCalibration calib = makeCalibration();
+  Face face{-12.5, 20.2, 0.8, 344};
+  face.printRow = true;
+  const cv::Mat gray = render(calib, {face}, 400, 300);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, {Candidate{0, -8, 16, 344, 2}}, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, -12.5, 0.6);
+  EXPECT_NEAR(out[0].y, 20.2, 0.6);
 }
 
 // Two boxes pressed together along their width, each with its flap seam: a face offset by
