@@ -12,6 +12,11 @@ namespace pv::extract {
 namespace {
 
 constexpr int kNmsCells = 2;  // a coarse maximum must be the best within +-2 cells
+// A silhouette whose outline lies on the layer boundary almost all round is a box standing
+// alone on its layer. Projector shadows and the gaps beside it eat into such a blob along a
+// side, so it needs this much less of its face inside the layer.
+constexpr double kAloneBoundary = 0.95;
+constexpr double kAloneInsideSlack = 0.05;
 
 }  // namespace
 
@@ -188,7 +193,8 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
       if (h.boundary < minBoundary) continue;
       const SilhouetteModel& sm = models_[m];
       h.inside = insideFraction(mask, h.c, h.r, h.angleDeg, sm.lengthCells * h.scale, sm.widthCells * h.scale);
-      if (h.inside >= minInside) out.push_back(h);
+      if (h.inside >= minInside || (h.boundary >= kAloneBoundary && h.inside >= minInside - kAloneInsideSlack))
+        out.push_back(h);
     }
 }
 

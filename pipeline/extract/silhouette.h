@@ -46,8 +46,10 @@ class SilhouetteSearch {
                  const std::vector<double>& scales);
 
   // Hypotheses on `mask` (CV_8U, 0 or 255) whose boundary fraction >= minBoundary and inside
-  // fraction >= minInside: coarse search over every rotation at the nominal size, then each
-  // local maximum refined over the sizes, the fine angle step and +-1 cell. Not sorted.
+  // fraction >= minInside (minInside - 0.05 for one whose boundary fraction is >= 0.95: a box
+  // alone on its layer, its blob eaten into along a side): coarse search over every rotation at
+  // the nominal size, then each local maximum refined over the sizes, the fine angle step and
+  // +-1 cell. Not sorted.
   void search(const cv::Mat& mask, double minBoundary, double minInside, std::vector<Hypothesis>& out);
 
   // Restricts search() to the models whose entry is true (empty: all models).

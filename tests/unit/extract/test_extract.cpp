@@ -1,10 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include <opencv2/imgproc.hpp>
+
 #include "common/angles.h"
 #include "pipeline/extract/extract.h"
+#include "pipeline/extract/silhouette.h"
 
 namespace pv {
 namespace {
@@ -164,6 +168,27 @@ TEST(Extract, PartialTopLayerYieldsOnlyItsBoxes) {
   EXPECT_NEAR(*stage.layerZ(), 544, 3);
   expectFound(cands, top);
   for (const auto& k : cands) EXPECT_NEAR(k.z, 544, 5);
+}
+
+// A box alone on its layer whose blob the range image shows two cells short across its width,
+// its corners cut (a projector shadow along a side, the gaps beside it): less than min_score
+// (0.9) of the silhouette is inside it, but its outline lies on the layer boundary all round.
+// It is kept.
+TEST(Silhouette, ABoxAloneWithAShrunkenBlobIsKept) {
+  extract::SilhouetteSearch search;
+  search.configure({extract::SilhouetteModel{30, 20, 180}}, 4, 2, {0.98, 1.0, 1.02});
+  cv::Mat mask(80, 90, CV_8U, cv::Scalar(0));
+  cv::rectangle(mask, cv::Rect(31, 31, 29, 18), cv::Scalar(255), cv::FILLED);
+  for (const cv::Point corner : {cv::Point(31, 31), cv::Point(59, 31), cv::Point(31, 48), cv::Point(59, 48)})
+    mask.at<std::uint8_t>(corner) = 0;
+  std::vector<extract::Hypothesis> hyps;
+  search.search(mask, 0.3, 0.9, hyps);
+  ASSERT_FALSE(hyps.empty());
+  const auto best = *std::max_element(hyps.begin(), hyps.end(), [](const auto& a, const auto& b) { return a.boundary < b.boundary; });
+  EXPECT_GE(best.boundary, 0.95);
+  EXPECT_LT(best.inside, 0.9);
+  EXPECT_NEAR(best.c, 45.0, 1.0);
+  EXPECT_NEAR(best.r, 39.5, 1.0);
 }
 
 TEST(Extract, EmptyPalletGivesNoCandidate) {
