@@ -164,11 +164,14 @@ constexpr double kSharpRangePx = 1;
 // a few pixels beside the face's own, and several times stronger, must not win the angle by
 // lining up along part of the side.
 constexpr double kSharpCap = 8;
+// With `inner`, only offsets up to kInnerReachPx outward count (see measureRectangle).
+constexpr double kInnerReachPx = 0.5;
 double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, double angleDeg,
-                 const CaliperParams& p) {
+                 const CaliperParams& p, bool inner) {
   contour::Pose2 pose = r.pose;
   pose.angleDeg = angleDeg;
   const int n = static_cast<int>(std::lround(kSharpRangePx / p.stepPx));
+  const int last = inner ? n + static_cast<int>(std::lround(kInnerReachPx / p.stepPx)) : 2 * n;
   std::array<double, 64> prof{};  // 2 * kSharpRangePx / stepPx + 1 samples
   double sum = 0;
   for (int k = 0; k < 4; ++k) {
@@ -176,7 +179,7 @@ double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, d
     const SideGeometry g(pose, r.width, r.height, k, p);
     prof.fill(0.0);
     addSpan(g, gx, gy, 0, g.samples, n, p, kSharpCap * p.minMagnitude, prof.data());
-    sum += *std::max_element(prof.begin(), prof.begin() + 2 * n + 1) / g.samples;
+    sum += *std::max_element(prof.begin(), prof.begin() + last + 1) / g.samples;
   }
   return sum;
 }
@@ -185,11 +188,12 @@ double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, d
 // continued up to kExtraTurnSteps further while the sharpest lies at its end (the similarity
 // search may end a few degrees off where a side shows little edge), then the step halved
 // twice around the best, a parabola through the last three.
-double sharpestAngle(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, const CaliperParams& p) {
+double sharpestAngle(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, const CaliperParams& p,
+                     bool inner) {
   double step = kTurnStepDeg, centre = r.pose.angleDeg, bestValue = -1;
   int lo = -kTurnSteps, hi = kTurnSteps, best = 0;
   auto trial = [&](int i) {
-    const double v = sharpness(gx, gy, r, centre + i * step, p);
+    const double v = sharpness(gx, gy, r, centre + i * step, p, inner);
     if (v <= bestValue) return false;
     bestValue = v;
     best = i;
@@ -207,8 +211,8 @@ double sharpestAngle(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& 
   centre += best * step;
   for (int round = 0; round < 2; ++round) {
     step /= 2;
-    const double fm = sharpness(gx, gy, r, centre - step, p), f0 = sharpness(gx, gy, r, centre, p),
-                 fp = sharpness(gx, gy, r, centre + step, p);
+    const double fm = sharpness(gx, gy, r, centre - step, p, inner), f0 = sharpness(gx, gy, r, centre, p, inner),
+                 fp = sharpness(gx, gy, r, centre + step, p, inner);
     if (fm > f0 && fm >= fp) centre -= step;
     else if (fp > f0) centre += step;
     else return centre + step * contour::parabolicPeak(fm, f0, fp);
@@ -284,7 +288,7 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   near.rangePx = std::min(p.rangePx, kNearRangePx);
   bool turned = false;
   for (int pass = 0; pass < kTurnPasses; ++pass) {
-    const double turn = sharpestAngle(gx, gy, r, p) - r.pose.angleDeg;
+    const double turn = sharpestAngle(gx, gy, r, p, false) - r.pose.angleDeg;
     if (std::abs(turn) < kMinRotationDeg) break;
     contour::Pose2 at = r.pose;
     at.angleDeg += turn;
@@ -294,6 +298,24 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
     std::swap(peaks, sc.again);  // vector by vector: no allocation
     turned = true;
     if (std::abs(turn) < kTurnSteps * kTurnStepDeg) break;
+  }
+  // Measured on both axes, each side lies on the innermost edge that fits the face. Beside a
+  // box turned against its neighbours, the dark core of the wedge of gap between them has a
+  // flank of the same polarity a pixel or two outside the side, straight, parallel to the
+  // neighbour and often of more contrast: the sharpness above may follow it along part of the
+  // side. Turned once more to where the sides are sharpest on and inside their lines.
+  if (r.measured[0] && r.measured[1]) {
+    const double turn = sharpestAngle(gx, gy, r, p, true) - r.pose.angleDeg;
+    if (std::abs(turn) >= kMinRotationDeg) {
+      contour::Pose2 at = r.pose;
+      at.angleDeg += turn;
+      const CaliperResult t = measureOnce(gx, gy, at, w, h, near, profile, hits, sc.again);
+      if (t.measured[0] && t.measured[1]) {
+        r = t;
+        std::swap(peaks, sc.again);
+        turned = true;
+      }
+    }
   }
   if (!turned) return r;
   // Close to the edges now: the two halves of each side give the last tenths of a degree.

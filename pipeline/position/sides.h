@@ -83,8 +83,10 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 // the nominal size; an axis with no such pair keeps the predicted sides (measured = false).
 // Then the angle: the rectangle turned to where its measured sides are sharpest (+-3
 // degrees, further while they get sharper, up to +-6), measured again (and, after a turn of
-// 3 degrees or more, turned and measured once more from there), and turned by the tilt its
-// sides' halves still show (the last tenths of a degree). The first measurement searches
+// 3 degrees or more, turned and measured once more from there); a face measured on both axes
+// is turned once more to where its sides are sharpest counting only edges on or inside their
+// lines (up to 0.5 px outside), and measured again; then turned by the tilt its sides' halves
+// still show (the last tenths of a degree). The first measurement searches
 // rangePx; the ones after it 8 px at most. scratch.peaks: the peaks of the final measurement.
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& params, CaliperScratch& scratch);
