@@ -359,7 +359,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
 // for a face alone, whether every side of the new measurement has support; otherwise, if the
 // new measurement leaves a side unsupported, `sides` stays the first one.
 bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp,
-                                 Worker& w, position::CaliperResult& sides, bool isolated) const {
+                                   Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (cp.ignorePolarity) return false;
   if (!isolated) {
     int weak = -1;

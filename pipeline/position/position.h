@@ -76,7 +76,7 @@ class PositionStage {
   bool clashes(const Detection& d, const Detection& k) const;
   double weight(const Detection& d) const;
   bool eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
-                    position::CaliperResult& sides, bool isolated) const;
+                      position::CaliperResult& sides, bool isolated) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
   bool crossesSeam(int model, const contour::Pose2& pose) const;
