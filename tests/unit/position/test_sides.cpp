@@ -107,17 +107,10 @@ TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
   EXPECT_NEAR(r.pose.y, 180.0, 0.25);
   EXPECT_NEAR(r.pose.angleDeg, a, 0.1);
   // Predicted a degree off: the long sides lean across their edges by 3 px end to end; the
-  // caliper turns the face back by what its sides say.
-  for (double off : {-1.0, 1.0}) {
-    const CaliperResult t = measureRectangle(gx, gy, {211.0, 179.0, a + off}, w, h, p, sc);
-    EXPECT_TRUE(t.measured[0] && t.measured[1]) << off;
-    EXPECT_NEAR(t.pose.angleDeg, a, 0.1) << off;
-    EXPECT_NEAR(t.pose.x, 210.0, 0.25) << off;
-    EXPECT_NEAR(t.pose.y, 180.0, 0.25) << off;
-  }
-  // Predicted more than the turn scan's 3 degrees off (the similarity search ends there when a
-  // side shows little edge): the scan goes on while the sides get sharper.
-  for (double off : {-4.5, 4.5}) {
+  // caliper turns the face back by what its sides say. Predicted more than the turn scan's 3
+  // degrees off (the similarity search ends there when a side shows little edge): the scan
+  // goes on while the sides get sharper.
+  for (double off : {-1.0, 1.0, -4.5, 4.5}) {
     const CaliperResult t = measureRectangle(gx, gy, {211.0, 179.0, a + off}, w, h, p, sc);
     EXPECT_TRUE(t.measured[0] && t.measured[1]) << off;
     EXPECT_NEAR(t.pose.angleDeg, a, 0.1) << off;
