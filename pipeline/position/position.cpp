@@ -98,7 +98,13 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
   position::CaliperParams cp;
   cp.rangePx = kCaliperRangePx;
-  for (Worker& w : s.workers_) w.caliper.reserve(cp);
+  // The coarse angles of the widest rotation window, so that growing one never allocates.
+  const size_t angles = 2 * (static_cast<size_t>(std::ceil(params.searchDeg / kCoarseStepDeg)) + kExtraSteps) + 1;
+  for (Worker& w : s.workers_) {
+    w.caliper.reserve(cp);
+    w.angleBest.reserve(angles);
+    w.angleAt.reserve(angles);
+  }
   s.rule_ = contour::MatchRule{1, params.polarity == EdgePolarity::kAny};
   // Templates have outward normals (a face darker than its border); a bright face flips them.
   s.flipNormals_ = params.polarity == EdgePolarity::kBrightFace;
