@@ -9,4 +9,4 @@ add_subdirectory(calib)
 add_subdirectory(match2d)
 add_subdirectory(identify)
 # The depalletizing detector used by the CLI (detect/eval) and by the daemon's stages.
-pv_add_library(pv_detector SOURCES detector.cpp DEPS pv_stereo pv_extract pv_position pv_scene pv_config)
+pv_add_library(pv_detector SOURCES detector.cpp truth_match.cpp DEPS pv_stereo pv_extract pv_position pv_scene pv_config)

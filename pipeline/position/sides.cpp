@@ -286,13 +286,16 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   // started from sides measured far off their angle: turned from the new measurement once more.
   CaliperParams near = p;
   near.rangePx = std::min(p.rangePx, kNearRangePx);
+  auto measureTurned = [&](double turn, std::array<SidePeaks, 4>& into) {
+    contour::Pose2 at = r.pose;
+    at.angleDeg += turn;
+    return measureOnce(gx, gy, at, w, h, near, profile, hits, into);
+  };
   bool turned = false;
   for (int pass = 0; pass < kTurnPasses; ++pass) {
     const double turn = sharpestAngle(gx, gy, r, p, false) - r.pose.angleDeg;
     if (std::abs(turn) < kMinRotationDeg) break;
-    contour::Pose2 at = r.pose;
-    at.angleDeg += turn;
-    const CaliperResult t = measureOnce(gx, gy, at, w, h, near, profile, hits, sc.again);
+    const CaliperResult t = measureTurned(turn, sc.again);
     if (t.measured[0] + t.measured[1] < r.measured[0] + r.measured[1]) break;
     r = t;
     std::swap(peaks, sc.again);  // vector by vector: no allocation
@@ -307,9 +310,7 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   if (r.measured[0] && r.measured[1]) {
     const double turn = sharpestAngle(gx, gy, r, p, true) - r.pose.angleDeg;
     if (std::abs(turn) >= kMinRotationDeg) {
-      contour::Pose2 at = r.pose;
-      at.angleDeg += turn;
-      const CaliperResult t = measureOnce(gx, gy, at, w, h, near, profile, hits, sc.again);
+      const CaliperResult t = measureTurned(turn, sc.again);
       if (t.measured[0] && t.measured[1]) {
         r = t;
         std::swap(peaks, sc.again);
@@ -321,9 +322,7 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
   // Close to the edges now: the two halves of each side give the last tenths of a degree.
   const double fine = sideRotationDeg(gx, gy, r, p);
   if (std::abs(fine) >= kMinRotationDeg && std::abs(fine) < kTurnStepDeg) {
-    contour::Pose2 at = r.pose;
-    at.angleDeg += fine;
-    const CaliperResult t = measureOnce(gx, gy, at, w, h, near, profile, hits, sc.last);
+    const CaliperResult t = measureTurned(fine, sc.last);
     if (t.measured[0] + t.measured[1] >= r.measured[0] + r.measured[1]) {
       std::swap(peaks, sc.last);
       return t;

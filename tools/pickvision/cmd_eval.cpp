@@ -12,9 +12,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/angles.h"
 #include "pipeline/detector.h"
 #include "pipeline/scene_bundle.h"
+#include "pipeline/truth_match.h"
 #include "tools/pickvision/commands.h"
 
 namespace pv::cli {
@@ -59,40 +59,11 @@ double processCpuMs() {
   return (ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) * 1e3 + (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) / 1e3;
 }
 
-struct Pair {
-  int det = -1, truth = -1;
-  double dxy = 0, drz = 0, dz = 0;
-};
-
-// Greedy matching by distance: same model, within the tolerances.
-std::vector<Pair> matchScene(const std::vector<Detection>& dets, const std::vector<TruthObject>& truth,
-                             const CellConfig& cell, const EvalArgs& a) {
-  std::vector<Pair> all;
-  for (size_t i = 0; i < dets.size(); ++i)
-    for (size_t j = 0; j < truth.size(); ++j) {
-      if (dets[i].model != truth[j].model) continue;
-      const ModelConfig* m = cell.findModel(truth[j].model);
-      const double period = m ? m->symmetryDeg() : 360.0;
-      Pair p{static_cast<int>(i), static_cast<int>(j), std::hypot(dets[i].x - truth[j].x, dets[i].y - truth[j].y),
-             angleDiffDeg(dets[i].rz, truth[j].rz, period), std::abs(dets[i].z - truth[j].z)};
-      if (p.dxy <= a.tolMm && p.drz <= a.tolDeg && p.dz <= a.tolZMm) all.push_back(p);
-    }
-  std::sort(all.begin(), all.end(), [](const Pair& x, const Pair& y) { return x.dxy < y.dxy; });
-  std::vector<Pair> out;
-  std::vector<char> usedD(dets.size(), 0), usedT(truth.size(), 0);
-  for (const Pair& p : all)
-    if (!usedD[p.det] && !usedT[p.truth]) {
-      usedD[p.det] = usedT[p.truth] = 1;
-      out.push_back(p);
-    }
-  return out;
-}
-
 void showScene(const std::string& name, const std::vector<Detection>& dets, const std::vector<TruthObject>& truth,
-               const std::vector<Pair>& pairs, bool ok) {
+               const std::vector<TruthPair>& pairs, bool ok) {
   std::printf("%s: %s (%zu true, %zu detected)\n", name.c_str(), ok ? "ok" : "FAILED", truth.size(), dets.size());
   std::vector<char> usedD(dets.size(), 0), usedT(truth.size(), 0);
-  for (const Pair& p : pairs) {
+  for (const TruthPair& p : pairs) {
     const Detection& d = dets[p.det];
     const TruthObject& t = truth[p.truth];
     usedD[p.det] = usedT[p.truth] = 1;
@@ -147,8 +118,8 @@ int runEval(const EvalArgs& a) {
       continue;
     }
     const std::vector<TruthObject>& truth = *bundle->truth;
-    const auto pairs = matchScene(r->objects, truth, loaded->cell, a);
-    for (const Pair& p : pairs) {
+    const auto pairs = matchToTruth(r->objects, truth, loaded->cell.models, TruthTolerance{a.tolMm, a.tolDeg, a.tolZMm});
+    for (const TruthPair& p : pairs) {
       pos.add(p.dxy);
       ang.add(p.drz);
       dz.add(p.dz);

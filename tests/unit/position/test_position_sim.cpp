@@ -3,42 +3,29 @@
 // the handling tolerance (5 mm, 1 degree, z 5 mm) and no other box is.
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <cstdio>
 
-#include "common/angles.h"
 #include "config/cell_config.h"
 #include "pipeline/detector.h"
+#include "pipeline/truth_match.h"
 #include "tools/sim/simulator.h"
 
 namespace pv {
 namespace {
 
-// Whether every truth object has its own detection within the tolerance and none is left over.
+// Whether the scene succeeds as `pickvision eval` counts it; otherwise what is left over.
 ::testing::AssertionResult sceneSucceeds(const std::vector<TruthObject>& truth, const std::vector<Detection>& found,
                                          const std::vector<ModelConfig>& models) {
-  std::vector<bool> used(found.size(), false);
-  for (const TruthObject& t : truth) {
-    double symmetry = 180;
-    for (const ModelConfig& m : models)
-      if (m.name == t.model) symmetry = m.symmetryDeg();
-    bool hit = false;
-    for (size_t i = 0; i < found.size() && !hit; ++i) {
-      const Detection& d = found[i];
-      if (used[i] || d.model != t.model || std::hypot(d.x - t.x, d.y - t.y) > 5 || std::abs(d.z - t.z) > 5 ||
-          angleDiffDeg(d.rz, t.rz, symmetry) > 1)
-        continue;
-      used[i] = hit = true;
-    }
-    if (!hit)
-      return ::testing::AssertionFailure() << t.model << " at " << t.x << ", " << t.y << ", rz " << t.rz
-                                           << " not found within 5 mm and 1 degree";
-  }
+  const std::vector<TruthPair> pairs = matchToTruth(found, truth, models, TruthTolerance{});
+  if (pairs.size() == truth.size() && pairs.size() == found.size()) return ::testing::AssertionSuccess();
+  std::vector<char> usedD(found.size(), 0), usedT(truth.size(), 0);
+  for (const TruthPair& p : pairs) usedD[p.det] = usedT[p.truth] = 1;
+  ::testing::AssertionResult r = ::testing::AssertionFailure();
+  for (size_t j = 0; j < truth.size(); ++j)
+    if (!usedT[j]) r << " missed " << truth[j].model << " at " << truth[j].x << ", " << truth[j].y << ", rz " << truth[j].rz << ";";
   for (size_t i = 0; i < found.size(); ++i)
-    if (!used[i])
-      return ::testing::AssertionFailure() << "false " << found[i].model << " at " << found[i].x << ", " << found[i].y
-                                           << ", rz " << found[i].rz;
-  return ::testing::AssertionSuccess();
+    if (!usedD[i]) r << " false " << found[i].model << " at " << found[i].x << ", " << found[i].y << ", rz " << found[i].rz << ";";
+  return r;
 }
 
 // How many of the scenes succeed; each failure is printed. (The scenes are ones that once
