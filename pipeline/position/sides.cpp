@@ -42,12 +42,11 @@ struct SideGeometry {
   }
 };
 
-// prof[i] += the edge of samples first..last-1 of side g at offset (i - n) * stepPx, i <= 2n,
-// each sample's edge at most `cap`.
+// prof[i] += the edge of samples first..last-1 of side g at offset (i - n) * stepPx, i <= 2n.
 void addSpan(const SideGeometry& g, const cv::Mat& gx, const cv::Mat& gy, int first, int last, int n,
-             const CaliperParams& p, double cap, double* prof) {
+             const CaliperParams& p, double* prof) {
   for (int j = first; j < last; ++j)
-    for (int i = 0; i <= 2 * n; ++i) prof[i] += std::min(cap, g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p));
+    for (int i = 0; i <= 2 * n; ++i) prof[i] += g.edge(gx, gy, g.along(j), (i - n) * p.stepPx, p);
 }
 
 }  // namespace
@@ -156,30 +155,47 @@ constexpr double kTurnStepDeg = 1.0;
 constexpr int kTurnSteps = 3;
 constexpr int kExtraTurnSteps = 3;
 
-// Sharpness of the measured sides at a trial angle: per side of a measured axis, the highest
-// value of its profile within +-kSharpRangePx of the side's line, summed. An edge leaning
-// across the line spreads over several offsets; at the right angle it stands in one.
+// Sharpness of the measured sides at a trial angle. Each sample along a side votes for the
+// offsets across the side where its edge has a local maximum (sub-sample, shared between the
+// two nearest offsets); per side of a measured axis, the most votes at one offset within
+// +-kSharpRangePx of the side's line, as a share of its samples, summed. At the right angle a
+// straight edge has its maxima at one offset along the whole side; turned, they spread over
+// several. Every maximum's vote is the same, strong or weak: summed magnitudes let the strong
+// edge of a neighbour a few pixels beside the face win the angle by lining up along part of a
+// side, and a side's strong edge against a dark gap keeps its summed profile near its top over
+// a degree or more (capped or not), which leaves the angle to the shorter sides.
 constexpr double kSharpRangePx = 1;
-// Each sample's edge counts at most this many times the minimum magnitude: a neighbour's edge
-// a few pixels beside the face's own, and several times stronger, must not win the angle by
-// lining up along part of the side.
-constexpr double kSharpCap = 8;
+constexpr int kMaxSharpOffsets = 61;  // 2 * kSharpRangePx / stepPx + 1 at most (stepPx >= 1/30)
 // With `inner`, only offsets up to kInnerReachPx outward count (see measureRectangle).
 constexpr double kInnerReachPx = 0.5;
 double sharpness(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult& r, double angleDeg,
                  const CaliperParams& p, bool inner) {
   contour::Pose2 pose = r.pose;
   pose.angleDeg = angleDeg;
-  const int n = static_cast<int>(std::lround(kSharpRangePx / p.stepPx));
+  const int n = std::min((kMaxSharpOffsets - 1) / 2, static_cast<int>(std::lround(kSharpRangePx / p.stepPx)));
   const int last = inner ? n + static_cast<int>(std::lround(kInnerReachPx / p.stepPx)) : 2 * n;
-  std::array<double, 64> prof{};  // 2 * kSharpRangePx / stepPx + 1 samples
+  // The edge one step beyond either end of the range: a maximum at an end is told from a slope.
+  const int m = n + 1;
+  std::array<double, kMaxSharpOffsets> votes{};
+  std::array<double, kMaxSharpOffsets + 2> e{};
   double sum = 0;
   for (int k = 0; k < 4; ++k) {
     if (!r.measured[k % 2]) continue;
     const SideGeometry g(pose, r.width, r.height, k, p);
-    prof.fill(0.0);
-    addSpan(g, gx, gy, 0, g.samples, n, p, kSharpCap * p.minMagnitude, prof.data());
-    sum += *std::max_element(prof.begin(), prof.begin() + last + 1) / g.samples;
+    votes.fill(0.0);
+    for (int j = 0; j < g.samples; ++j) {
+      const double along = g.along(j);
+      for (int i = 0; i <= 2 * m; ++i) e[i] = g.edge(gx, gy, along, (i - m) * p.stepPx, p);
+      for (int i = 1; i < 2 * m; ++i) {
+        if (!(e[i] > 0 && e[i] > e[i - 1] && e[i] >= e[i + 1])) continue;
+        const double at = i - 1 + contour::parabolicPeak(e[i - 1], e[i], e[i + 1]);  // index into votes
+        const int b = static_cast<int>(std::floor(at));
+        const double f = at - b;
+        if (b >= 0 && b <= 2 * n) votes[b] += 1 - f;
+        if (b + 1 >= 0 && b + 1 <= 2 * n) votes[b + 1] += f;
+      }
+    }
+    sum += *std::max_element(votes.begin(), votes.begin() + last + 1) / g.samples;
   }
   return sum;
 }
@@ -229,8 +245,7 @@ double halfPeak(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose
   const int n = static_cast<int>(std::lround(kHalfRangePx / p.stepPx));
   std::array<double, 64> prof{};  // 2 * kHalfRangePx / stepPx + 1 samples
   const int count = 2 * n + 1;
-  addSpan(g, gx, gy, half ? g.samples / 2 : 0, half ? g.samples : g.samples / 2, n, p,
-          std::numeric_limits<double>::infinity(), prof.data());
+  addSpan(g, gx, gy, half ? g.samples / 2 : 0, half ? g.samples : g.samples / 2, n, p, prof.data());
   int best = 0;
   for (int i = 1; i < count; ++i)
     if (prof[i] > prof[best]) best = i;

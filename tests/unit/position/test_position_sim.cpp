@@ -66,6 +66,15 @@ TEST(PositionOnSimulatedCell, ABoxTurnedAgainstItsNeighboursKeepsItsAngle) {
   EXPECT_GE(scenesSucceeding(2026, {636, 675}) + scenesSucceeding(303, {32, 156}), 3);  // of 4
 }
 
+// A box turned 1-2 degrees in a row of boxes: where the wedge of gap to the next box opens,
+// the layer below shows through it, as bright as the box, and beyond the box's short side the
+// bright region ends on a straight edge turned a degree or more from the side. The long
+// sides, straight strong edges against a dark gap, give the angle. (All 8 failed while the caliper's turn
+// summed edge magnitudes.)
+TEST(PositionOnSimulatedCell, TheLongSidesOfATurnedBoxGiveItsAngle) {
+  EXPECT_GE(scenesSucceeding(4242, {74, 289, 445, 683, 743, 821, 888}) + scenesSucceeding(2026, {677}), 7);  // of 8
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
