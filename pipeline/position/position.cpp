@@ -1,9 +1,12 @@
 #include "pipeline/position/position.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <bit>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include <opencv2/imgproc.hpp>
 
@@ -132,6 +135,7 @@ Expected<void> PositionStage::position(const cv::Mat& gray, const std::vector<Ca
                                        std::vector<Detection>& out) {
   out.clear();
   viewValid_ = false;  // a new scene
+  displaced_.clear();
   return positionMore(gray, candidates, out);
 }
 
@@ -152,7 +156,18 @@ Expected<void> PositionStage::positionMore(const cv::Mat& gray, const std::vecto
     for (size_t k = 0; k < group_.size(); ++k)
       if (slotOk_[k]) inOut.push_back(slots_[k]);
   }
+  // The faces that lost in this scene's earlier rounds compete again: the faces found since
+  // may make one of them part of a better set (heaviestInGroups).
+  inOut.insert(inOut.end(), displaced_.begin(), displaced_.end());
+  merged_ = inOut;
   resolveOverlaps(inOut);
+  displaced_.clear();
+  for (const Detection& d : merged_) {
+    const bool kept = std::any_of(inOut.begin(), inOut.end(), [&](const Detection& k) {
+      return k.x == d.x && k.y == d.y && k.rz == d.rz && k.modelIndex == d.modelIndex;
+    });
+    if (!kept) displaced_.push_back(d);
+  }
   orderForPicking(inOut);
   return {};
 }
@@ -508,6 +523,7 @@ void PositionStage::toDetection(const Candidate& c, const contour::Pose2& pose, 
 bool PositionStage::clashes(const Detection& d, const Detection& k) const {
   const ModelConfig& m = models_[d.modelIndex];
   const ModelConfig& mk = models_[k.modelIndex];
+  if (std::hypot(d.x - k.x, d.y - k.y) >= (faceDiagonal(m) + faceDiagonal(mk)) / 2) return false;
   cv::Point2f a[4], b[4];
   extract::rectangleCorners(d.x, d.y, d.rz - m.graspRzDeg, m.sizeMm[0], m.sizeMm[1], a);
   extract::rectangleCorners(k.x, k.y, k.rz - mk.graspRzDeg, mk.sizeMm[0], mk.sizeMm[1], b);
@@ -564,9 +580,107 @@ void PositionStage::keepBest(std::vector<Detection>& objects, std::vector<Detect
     }
     ki = static_cast<size_t>(-1);  // from the start: the kept set has changed
   }
-  std::sort(keptIndex_.begin(), keptIndex_.end());  // best score first, as before
+  heaviestInGroups(objects);
+  keptIndex_.clear();
+  for (size_t i = 0; i < n; ++i)
+    if (isKept_[i]) keptIndex_.push_back(i);  // best score first, as before
   kept.clear();
   for (size_t k : keptIndex_) kept.push_back(objects[k]);
+}
+
+namespace {
+
+// The heaviest set of faces of which no two clash, by branch and bound: faces in order of
+// weight, each taken or left, a branch given up when all that is left cannot make it heavier.
+struct HeaviestSet {
+  const double* weights;
+  const std::uint32_t* clash;
+  int n;
+  double bestWeight = -1;
+  std::uint32_t best = 0;
+  long steps = 0;  // given up (complete = false) past kMaxSteps
+  bool complete = true;
+  static constexpr long kMaxSteps = 1L << 16;
+  void search(int i, std::uint32_t taken, std::uint32_t blocked, double w, double left) {
+    if (w + left <= bestWeight || !complete) return;
+    if (++steps > kMaxSteps) {
+      complete = false;
+      return;
+    }
+    if (i == n) {
+      bestWeight = w;
+      best = taken;
+      return;
+    }
+    const std::uint32_t bit = 1u << i;
+    if (!(blocked & bit)) search(i + 1, taken | bit, blocked | clash[i], w + weights[i], left - weights[i]);
+    search(i + 1, taken, blocked, w, left - weights[i]);
+  }
+};
+
+// Faces of one group at most: the search takes up to 2^n steps.
+constexpr size_t kExactFaces = 24;
+
+}  // namespace
+
+// The greedy choice and its replacements decide face by face. Along a row of boxes pressed
+// together, faces offset by half a box score as high as the true ones, and the greedy choice
+// may start the row with one: then every true face clashes with a kept offset face on either
+// side, and no single kept face is worth replacing. Within each group of faces linked by
+// clashes (up to kExactFaces), the set of faces of which no two clash with the most faces (of
+// those, the heaviest) replaces the kept faces of the group when it has more faces than they:
+// the row of true faces explains one box more than the row offset by half a box. A face may
+// enter it only as a replacement could, scoring at least kReplaceShare of each kept face it
+// clashes with. (With as many faces, weight alone was measured: at the end of a row a true
+// face seen in part scores low, and the offset row won by a hundredth.)
+void PositionStage::heaviestInGroups(const std::vector<Detection>& objects) {
+  const size_t n = objects.size();
+  eligible_.assign(n, 0);
+  for (size_t i = 0; i < n; ++i) {
+    bool ok = true;
+    for (size_t k = 0; k < n && ok && !isKept_[i]; ++k)
+      ok = !isKept_[k] || objects[i].score >= kReplaceShare * objects[k].score || !clashes(objects[i], objects[k]);
+    eligible_[i] = ok ? 1 : 0;
+  }
+  grouped_.assign(n, 0);
+  std::array<double, kExactFaces> weights{};
+  for (size_t start = 0; start < n; ++start) {
+    if (!eligible_[start] || grouped_[start]) continue;
+    clashGroup_.clear();
+    clashGroup_.push_back(start);
+    grouped_[start] = 1;
+    for (size_t q = 0; q < clashGroup_.size(); ++q)
+      for (size_t j = 0; j < n; ++j)
+        if (eligible_[j] && !grouped_[j] && clashes(objects[clashGroup_[q]], objects[j])) {
+          clashGroup_.push_back(j);
+          grouped_[j] = 1;
+        }
+    const size_t g = clashGroup_.size();
+    bool anyLeft = false;
+    for (size_t i : clashGroup_) anyLeft = anyLeft || !isKept_[i];
+    if (!anyLeft || g > kExactFaces) continue;
+    insertionSort(clashGroup_, [&](size_t a, size_t b) { return weight(objects[a]) > weight(objects[b]); });
+    clashMask_.assign(g, 0);
+    // Most faces first, then the heaviest: each face weighs one more than all of them together.
+    double one = 0;
+    for (size_t i : clashGroup_) one += weight(objects[i]);
+    double total = 0;
+    int keptCount = 0;
+    for (size_t a = 0; a < g; ++a) {
+      weights[a] = one + weight(objects[clashGroup_[a]]);
+      total += weights[a];
+      keptCount += isKept_[clashGroup_[a]] ? 1 : 0;
+      for (size_t b = a + 1; b < g; ++b)
+        if (clashes(objects[clashGroup_[a]], objects[clashGroup_[b]])) {
+          clashMask_[a] |= 1u << b;
+          clashMask_[b] |= 1u << a;
+        }
+    }
+    HeaviestSet h{weights.data(), clashMask_.data(), static_cast<int>(g)};
+    h.search(0, 0, 0, 0.0, total);
+    if (!h.complete || std::popcount(h.best) <= keptCount) continue;
+    for (size_t a = 0; a < g; ++a) isKept_[clashGroup_[a]] = (h.best >> a) & 1u ? 1 : 0;
+  }
 }
 
 // Overlapping detections cannot both be true. With one model per layer (the cell's rule), the

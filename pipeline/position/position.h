@@ -11,6 +11,7 @@
 // candidate's own measured height.
 
 #include <array>
+#include <cstdint>
 #include <utility>
 #include <vector>
 
@@ -43,7 +44,8 @@ class PositionStage {
   Expected<void> position(const cv::Mat& gray, const std::vector<Candidate>& candidates,
                           std::vector<Detection>& out);
   // Positions more candidates of the same gray image and merges the true ones into `inOut`
-  // (an overlapping pair keeps the better one; pick order restored).
+  // (of faces that clash, the better set is kept, among them the faces that lost in the
+  // scene's earlier rounds; pick order restored).
   Expected<void> positionMore(const cv::Mat& gray, const std::vector<Candidate>& candidates,
                               std::vector<Detection>& inOut);
 
@@ -73,6 +75,7 @@ class PositionStage {
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
   void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept);
+  void heaviestInGroups(const std::vector<Detection>& objects);
   bool clashes(const Detection& d, const Detection& k) const;
   double weight(const Detection& d) const;
   bool eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
@@ -94,8 +97,16 @@ class PositionStage {
   std::vector<cv::Point3d> obj_;
   std::vector<cv::Point2d> img_;
   std::vector<Detection> found_, result_, best_, perModel_;
+  // Faces of this scene's rounds that lost to others: a later round may find the faces that
+  // make one of them part of a better set.
+  std::vector<Detection> displaced_, merged_;
   std::vector<size_t> keptIndex_, replacing_;  // keepBest's, by index into its objects
   std::vector<char> isKept_;
+  // heaviestInGroups': faces it may keep, those already in a group, one group (by index into
+  // keepBest's objects) and its faces' clashes (bit j of clashMask_[i]: faces i and j clash).
+  std::vector<char> eligible_, grouped_;
+  std::vector<size_t> clashGroup_;
+  std::vector<std::uint32_t> clashMask_;
   std::vector<const Candidate*> order_, group_;
   std::vector<int> hist_;
   double edgeThreshold_ = 0;

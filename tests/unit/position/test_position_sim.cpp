@@ -75,6 +75,14 @@ TEST(PositionOnSimulatedCell, TheLongSidesOfATurnedBoxGiveItsAngle) {
   EXPECT_GE(scenesSucceeding(4242, {74, 289, 445, 683, 743, 821, 888}) + scenesSucceeding(2026, {677}), 7);  // of 8
 }
 
+// Two rows of three boxes pressed together, each row also seen as two faces offset by half a
+// box, all scoring 1.00: the first round kept an offset face, its true neighbour was dropped,
+// and the rounds after it found the rest of the true row. Faces dropped in a round compete
+// again in the later ones, and the row with more faces wins.
+TEST(PositionOnSimulatedCell, ARowOfTrueFacesWinsOverTheRowOffsetByHalfABox) {
+  EXPECT_EQ(scenesSucceeding(4242, {508}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
