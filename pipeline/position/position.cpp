@@ -631,8 +631,8 @@ constexpr size_t kExactFaces = 24;
 // those, the heaviest) replaces the kept faces of the group when it has more faces than they:
 // the row of true faces explains one box more than the row offset by half a box. A face may
 // enter it only as a replacement could, scoring at least kReplaceShare of each kept face it
-// clashes with. (With as many faces, weight alone was measured: at the end of a row a true
-// face seen in part scores low, and the offset row won by a hundredth.)
+// clashes with. (Weight alone, without the count, was measured: at the end of a row a true
+// face seen in part scores low, and an offset row of as many faces won by a hundredth.)
 void PositionStage::heaviestInGroups(const std::vector<Detection>& objects) {
   const size_t n = objects.size();
   eligible_.assign(n, 0);
