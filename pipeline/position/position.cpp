@@ -47,7 +47,7 @@ constexpr double kFlapBand = 0.25;      // ... and lines along its length this f
 // row of boxes pressed together the similarity is flat over a few pixels when one short
 // side shows no edge, and the face's true sides may lie that far off.
 constexpr double kCaliperRangePx = 12;
-constexpr double kReplaceShare = 0.8;   // faces that replace a better one score at least this share of it
+constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }

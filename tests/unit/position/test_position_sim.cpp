@@ -83,6 +83,12 @@ TEST(PositionOnSimulatedCell, ARowOfTrueFacesWinsOverTheRowOffsetByHalfABox) {
   EXPECT_EQ(scenesSucceeding(4242, {508}), 1);
 }
 
+// A face offset by half a box between two true faces scores 1.00; one of the true faces,
+// seen in part, 0.80: the two replace it (at least 75 % of its score each).
+TEST(PositionOnSimulatedCell, TwoTrueFacesReplaceTheFaceOffsetBetweenThem) {
+  EXPECT_EQ(scenesSucceeding(4242, {524}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
