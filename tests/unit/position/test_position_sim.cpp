@@ -69,15 +69,15 @@ TEST(PositionOnSimulatedCell, ABoxTurnedAgainstItsNeighboursKeepsItsAngle) {
 // A box turned 1-2 degrees in a row of boxes: where the wedge of gap to the next box opens,
 // the layer below shows through it, as bright as the box, and beyond the box's short side the
 // bright region ends on a straight edge turned a degree or more from the side. The long
-// sides, straight strong edges against a dark gap, give the angle. (All 8 failed while the caliper's turn
-// summed edge magnitudes.)
+// sides, straight strong edges against a dark gap, give the angle. (All 8 failed while the
+// caliper's turn summed edge magnitudes.)
 TEST(PositionOnSimulatedCell, TheLongSidesOfATurnedBoxGiveItsAngle) {
   EXPECT_GE(scenesSucceeding(4242, {74, 289, 445, 683, 743, 821, 888}) + scenesSucceeding(2026, {677}), 7);  // of 8
 }
 
-// Two rows of three boxes pressed together, each row also seen as two faces offset by half a
-// box, all scoring 1.00: the first round kept an offset face, its true neighbour was dropped,
-// and the rounds after it found the rest of the true row. Faces dropped in a round compete
+// Rows of boxes pressed together, each also seen as faces offset by half a box, all scoring
+// 1.00: the first round kept an offset face, its true neighbour was dropped, and the rounds
+// after it found the rest of the true row. Faces dropped in a round compete
 // again in the later ones, and the row with more faces wins.
 TEST(PositionOnSimulatedCell, ARowOfTrueFacesWinsOverTheRowOffsetByHalfABox) {
   EXPECT_EQ(scenesSucceeding(4242, {508}), 1);
