@@ -104,12 +104,14 @@ Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right
   const auto t0 = std::chrono::steady_clock::now();
   if (auto ok = range_.compute(left, right, rangeImage_); !ok) return std::unexpected(ok.error());
   result.timing.rangeMs = msSince(t0);
-  if (auto ok = recognize(rangeImage_, gray, result); !ok) return std::unexpected(ok.error());
+  if (auto ok = recognize(rangeImage_, left, right, gray, result); !ok) return std::unexpected(ok.error());
   result.timing.totalMs = msSince(t0);
   return result;
 }
 
-Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& gray, SceneResult& result) {
+Expected<void> Detector::recognize(const RangeImage& range, const cv::Mat& left, const cv::Mat& right,
+                                   const cv::Mat& gray, SceneResult& result) {
+  if (auto ok = position_.setDotPair(left, right); !ok) return ok;
   const auto t = std::chrono::steady_clock::now();
   if (auto ok = extract_.extract(range, candidates_); !ok) return ok;
   result.timing.extractMs = msSince(t);
@@ -120,9 +122,11 @@ Expected<void> Detector::extractCandidates(const RangeImage& range, std::vector<
   return extract_.extract(range, first);
 }
 
-Expected<void> Detector::positionCandidates(const RangeImage& range, const cv::Mat& gray,
-                                            const std::vector<Candidate>& first, SceneResult& result) {
+Expected<void> Detector::positionCandidates(const RangeImage& range, const cv::Mat& left, const cv::Mat& right,
+                                            const cv::Mat& gray, const std::vector<Candidate>& first,
+                                            SceneResult& result) {
   candidates_.assign(first.begin(), first.end());
+  if (auto ok = position_.setDotPair(left, right); !ok) return ok;
   const auto t = std::chrono::steady_clock::now();
   if (auto ok = layerStage_.extractLayer(range); !ok) return ok;
   result.timing.extractMs = msSince(t);

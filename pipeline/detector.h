@@ -41,9 +41,12 @@ class Detector {
 
   // Everything after the range image: extraction, positioning and the residual rounds.
   // Touches nothing rangeStage() uses, so the daemon runs the two on two threads for two
-  // different scenes. result.objects and result.candidates are replaced; the timings of
-  // extraction and positioning are set.
-  Expected<void> recognize(const RangeImage& range, const cv::Mat& gray, SceneResult& result);
+  // different scenes. left/right: the pair the range image came from, which the positioning
+  // looks at where a side shows no edge in the gray image (they may be empty: then it does
+  // not). result.objects and result.candidates are replaced; the timings of extraction and
+  // positioning are set.
+  Expected<void> recognize(const RangeImage& range, const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray,
+                           SceneResult& result);
 
   // recognize() in two halves for two threads, which may run them for two different scenes
   // at once. extractCandidates() is the first extraction; positionCandidates() takes its
@@ -53,8 +56,8 @@ class Detector {
   // the residual rounds and the neighbour proposals; result.timing.extractMs counts that and
   // the residual extractions, not extractCandidates().
   Expected<void> extractCandidates(const RangeImage& range, std::vector<Candidate>& first);
-  Expected<void> positionCandidates(const RangeImage& range, const cv::Mat& gray, const std::vector<Candidate>& first,
-                                    SceneResult& result);
+  Expected<void> positionCandidates(const RangeImage& range, const cv::Mat& left, const cv::Mat& right,
+                                    const cv::Mat& gray, const std::vector<Candidate>& first, SceneResult& result);
 
   // Every candidate of the last recognize(), residual rounds included.
   const std::vector<Candidate>& lastCandidates() const { return tried_; }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -47,6 +48,16 @@ constexpr double kFlapBand = 0.25;      // ... and lines along its length this f
 // row of boxes pressed together the similarity is flat over a few pixels when one short
 // side shows no edge, and the face's true sides may lie that far off.
 constexpr double kCaliperRangePx = 12;
+// The step down from the face's plane (pipeline/position/plane_step.h): a side's step is
+// where most of its parts (kStepSupport) find one, within kStepAgreePx of their median. Up to
+// kMaxStepSides sides without an edge may be measured on their steps; a side measured on an
+// edge whose step lies more than kStepOffPx off it (searched kNearStepPx either way) is not
+// the face's side.
+constexpr int kMaxStepSides = 2;
+constexpr double kStepSupport = 0.75;
+constexpr double kStepAgreePx = 1;
+constexpr double kStepOffPx = 2.5;
+constexpr double kNearStepPx = 8;
 constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
@@ -96,8 +107,22 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.cam_.D = calib.D1.clone();
   s.cam_.robotToCam = calib.cameraToRobot.inv();
   s.cam_.centreInRobot = cv::Point3d(calib.cameraToRobot(0, 3), calib.cameraToRobot(1, 3), calib.cameraToRobot(2, 3));
+  s.dots_.leftCam = s.cam_;
+  s.dots_.rightCam.K = calib.K2;
+  s.dots_.rightCam.D = calib.D2.clone();
+  // x_right = R x_left + T (OpenCV's stereo convention).
+  cv::Matx44d leftToRight = cv::Matx44d::eye();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) leftToRight(i, j) = calib.R(i, j);
+    leftToRight(i, 3) = calib.T[i];
+  }
+  s.dots_.rightCam.robotToCam = leftToRight * s.cam_.robotToCam;
+  const cv::Matx44d rightToRobot = s.dots_.rightCam.robotToCam.inv();
+  s.dots_.rightCam.centreInRobot = cv::Point3d(rightToRobot(0, 3), rightToRobot(1, 3), rightToRobot(2, 3));
   s.models_ = models;
   s.params_ = params;
+  s.stepParams_.rangePx = kCaliperRangePx;
+  s.nearStepParams_.rangePx = kNearStepPx;
   s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
   position::CaliperParams cp;
   cp.rangePx = kCaliperRangePx;
@@ -127,6 +152,37 @@ Expected<void> PositionStage::prepareGray(const cv::Mat& gray) {
     double mx = 0;
     cv::minMaxLoc(gray, nullptr, &mx);
     gray.convertTo(gray8_, CV_8U, mx > 0 ? 255.0 / mx : 1.0);
+  }
+  return {};
+}
+
+Expected<void> PositionStage::setDotPair(const cv::Mat& left, const cv::Mat& right) {
+  dots_.left = cv::Mat();
+  dots_.right = cv::Mat();
+  if (left.empty() && right.empty()) return {};
+  if (left.empty() || right.empty()) return fail(Errc::kInvalidArgument, "random-dot pair: only one image is given");
+  const char* names[2] = {"left", "right"};
+  const cv::Mat* in[2] = {&left, &right};
+  cv::Mat* scaled[2] = {&dotLeft8_, &dotRight8_};
+  cv::Mat* to[2] = {&dots_.left, &dots_.right};
+  for (int i = 0; i < 2; ++i) {
+    const cv::Mat& m = *in[i];
+    if (m.channels() != 1 || (m.depth() != CV_8U && m.depth() != CV_16U))
+      return fail(Errc::kInvalidArgument, std::string("random-dot ") + names[i] + " image must be 8- or 16-bit mono");
+    if (m.size() != imageSize_)
+      return fail(Errc::kCalibration, std::string("random-dot ") + names[i] + " image is " + std::to_string(m.cols) +
+                                          "x" + std::to_string(m.rows) + ", the calibration is for " +
+                                          std::to_string(imageSize_.width) + "x" + std::to_string(imageSize_.height));
+  }
+  for (int i = 0; i < 2; ++i) {
+    if (in[i]->depth() == CV_8U) {
+      *to[i] = *in[i];
+    } else {
+      double mx = 0;
+      cv::minMaxLoc(*in[i], nullptr, &mx);
+      in[i]->convertTo(*scaled[i], CV_8U, mx > 0 ? 255.0 / mx : 1.0);
+      *to[i] = *scaled[i];
+    }
   }
   return {};
 }
@@ -356,8 +412,10 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
-      !eitherPolarity(pose, m, cp, w, sides, isolated))
+      !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides))
     return false;
+  // Edges of the model's size a few pixels off the face's sides: the steps tell.
+  if (!agreesWithSteps(cand, cp, w, sides)) return false;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
   // beside a weak side pull it again. Otherwise the fit refines what S found.
@@ -401,6 +459,153 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
   const bool supported = *std::min_element(again.support.begin(), again.support.end()) >= kMinSideSupport;
   if (supported) sides = again;
   return supported || !isolated;
+}
+
+// The offset of side k's step from its line in `r` (pipeline/position/plane_step.h), the mean
+// of the parts within kStepAgreePx of their median when at least kStepSupport of the parts
+// are; NaN otherwise.
+double PositionStage::sideStep(const Candidate& cand, const position::CaliperResult& r, int k,
+                               const position::StepParams& sp) const {
+  const int needed = static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
+  const auto parts = position::sideSteps(dots_, top_, cand.z, r.pose, r.width, r.height, k, sp, needed);
+  double sorted[position::kStepSegments];
+  int n = 0;
+  for (double v : parts)
+    if (std::isfinite(v)) sorted[n++] = v;
+  for (int i = 1; i < n; ++i)
+    for (int j = i; j > 0 && sorted[j] < sorted[j - 1]; --j) std::swap(sorted[j], sorted[j - 1]);
+  const double median = n > 0 ? sorted[n / 2] : 0.0;
+  double sum = 0;
+  int agree = 0;
+  for (int i = 0; i < n; ++i)
+    if (std::abs(sorted[i] - median) <= kStepAgreePx) {
+      sum += sorted[i];
+      ++agree;
+    }
+  return agree >= needed ? sum / agree : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Whether outward offsets x and y of the two sides of an axis of nominal size `nominal` give
+// a face of the model's size, as the caliper pairs edges (pipeline/position/sides.h).
+bool PositionStage::sizeFits(double x, double y, double nominal, const position::CaliperParams& cp) {
+  const double tol = cp.sizeTolerance * nominal + 1.0;
+  return x + y <= tol && x + y >= -tol - cp.shrinkPx;
+}
+
+// The innermost edge of side k of `r` that pairs with the other side of its axis at outward
+// offset `known` at the model's size; NaN if none.
+double PositionStage::edgeForPair(const position::CaliperResult& r, int k, double known,
+                                  const position::CaliperParams& cp, Worker& w) const {
+  position::sideProfile(gx_, gy_, r.pose, r.width, r.height, k, cp, w.caliper.profile, w.caliper.hits);
+  position::profilePeaks(w.caliper.profile, w.caliper.hits, cp, w.caliper.last[0]);
+  for (double off : w.caliper.last[0].offsets)
+    if (sizeFits(known, off, k % 2 == 0 ? r.width : r.height, cp)) return off;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// Moves the sides of `axis` of `r` to outward offsets pa (side `axis`) and pb (the opposite).
+void PositionStage::setAxis(position::CaliperResult& r, int axis, double pa, double pb) {
+  const double ang = deg2rad(r.pose.angleDeg), c = std::cos(ang), sn = std::sin(ang);
+  const double shift = (pa - pb) / 2;  // along side `axis`'s outward normal
+  r.pose.x += shift * (axis == 0 ? c : -sn);
+  r.pose.y += shift * (axis == 0 ? sn : c);
+  (axis == 0 ? r.width : r.height) += pa + pb;
+  r.measured[static_cast<size_t>(axis)] = true;
+}
+
+// Whether every side of `r` not in `step` still has its edge; then `sides` becomes `r`.
+bool PositionStage::keepEdges(position::CaliperResult& r, const bool* step, const position::CaliperParams& cp,
+                              position::CaliperResult& sides) const {
+  for (int k = 0; k < 4; ++k) {
+    if (step[k]) continue;
+    r.support[k] = position::sideSupport(gx_, gy_, r.pose, r.width, r.height, k, 0.0, cp);
+    if (r.support[k] < kMinSideSupport) return false;
+  }
+  sides = r;
+  return true;
+}
+
+// A face whose sides without an edge each lie where the surface steps down from the face's
+// plane in the random-dot pair, along most of their length: a box top against a lower surface
+// of its own brightness. Such a side's axis was not measured as a pair of edges (or was, on
+// some weaker edge beside it): the step is that side, and it is paired again with the
+// innermost edge of the opposite side that gives the model's size, as the caliper pairs
+// edges, or else with the opposite side's own step (the edge there was the far flank of a
+// gap). At most kMaxStepSides sides may be steps. A face that is really part of a bigger one
+// has no step on that side (its surface goes on at its height); one across the gap between
+// two boxes has the step inside it, not on its side, and no pair of the model's size. On
+// success `sides` is the new measurement.
+bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                              position::CaliperResult& sides) const {
+  if (!dots_.valid()) return false;
+  position::CaliperResult r = sides;
+  bool step[4] = {};
+  int steps = 0;
+  for (int k = 0; k < 4; ++k)
+    if (sides.support[k] < kMinSideSupport) {
+      step[k] = true;
+      ++steps;
+    }
+  if (steps == 0 || steps > kMaxStepSides) return false;
+  for (int axis = 0; axis < 2; ++axis) {
+    const int a = axis, b = axis + 2;
+    if (!step[a] && !step[b]) continue;
+    double pa = step[a] ? sideStep(cand, r, a, stepParams_) : 0, pb = step[b] ? sideStep(cand, r, b, stepParams_) : 0;
+    if (!std::isfinite(pa) || !std::isfinite(pb)) return false;
+    if (step[a] != step[b]) {
+      // The other side of the pair: its innermost edge that fits, or its step.
+      const int other = step[a] ? b : a;
+      double& into = step[a] ? pb : pa;
+      into = edgeForPair(r, other, step[a] ? pa : pb, cp, w);
+      if (!std::isfinite(into)) {
+        if (++steps > kMaxStepSides) return false;
+        step[other] = true;
+        into = sideStep(cand, r, other, stepParams_);
+        if (!std::isfinite(into)) return false;
+      }
+    }
+    if (!sizeFits(pa, pb, axis == 0 ? r.width : r.height, cp)) return false;
+    setAxis(r, axis, pa, pb);
+  }
+  return keepEdges(r, step, cp, sides);
+}
+
+// A face measured on edges whose side has a step more than kStepOffPx off its line, along
+// most of its length: the edges it was measured on are not its sides (beside a face against a
+// floor of its brightness, the edge of a bright strip in the gap on the other side and some
+// edge inside the face may give a pair of the model's size, a few pixels off). That axis is
+// measured again on the step (paired as in stepsDown). Where no pair of the model's size is
+// left, the face is false. A side with no step (a neighbour at the same height) says nothing.
+bool PositionStage::agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                                    position::CaliperResult& sides) const {
+  if (!dots_.valid()) return true;
+  position::CaliperResult r = sides;
+  bool step[4] = {};
+  bool moved = false;
+  for (int axis = 0; axis < 2; ++axis) {
+    const int a = axis, b = axis + 2;
+    const double sa = sideStep(cand, r, a, nearStepParams_), sb = sideStep(cand, r, b, nearStepParams_);
+    const bool offA = std::abs(sa) > kStepOffPx, offB = std::abs(sb) > kStepOffPx;  // false for NaN
+    if (!offA && !offB) continue;
+    const double nominal = axis == 0 ? r.width : r.height;
+    double pa = sa, pb = sb;
+    if (!std::isfinite(sa) || !std::isfinite(sb) || !sizeFits(sa, sb, nominal, cp)) {
+      // One side is off: its step, with the innermost edge of the other side that fits.
+      if (offA) {
+        pb = edgeForPair(r, b, sa, cp, w);
+        step[a] = true;
+      } else {
+        pa = edgeForPair(r, a, sb, cp, w);
+        step[b] = true;
+      }
+      if (!std::isfinite(pa) || !std::isfinite(pb)) return false;
+    } else {
+      step[a] = step[b] = true;
+    }
+    setAxis(r, axis, pa, pb);
+    moved = true;
+  }
+  return !moved || keepEdges(r, step, cp, sides);
 }
 
 // Support of a straight line segment in the dilated code image: the best fraction of its

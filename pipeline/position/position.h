@@ -9,6 +9,11 @@
 // the whole window, fine S at full resolution around its peak, then a least-squares fit of the
 // contour to the edges (contour::fitToEdges), x/y corrected along the viewing ray to the
 // candidate's own measured height.
+//
+// Where the scene's random-dot pair is given (setDotPair), a side also has the step down from
+// the face's plane (pipeline/position/plane_step.h): a side with no edge in the gray image (a
+// box top against a lower surface of its brightness) is measured on its step, and a face
+// measured on edges whose step lies a few pixels off is measured again on it.
 
 #include <array>
 #include <cstdint>
@@ -23,6 +28,7 @@
 #include "config/recognition_params.h"
 #include "pipeline/contour/contour.h"
 #include "pipeline/extract/extract.h"
+#include "pipeline/position/plane_step.h"
 #include "pipeline/position/sides.h"
 #include "pipeline/position/top_view.h"
 #include "pipeline/scene.h"
@@ -48,6 +54,14 @@ class PositionStage {
   // scene's earlier rounds; pick order restored).
   Expected<void> positionMore(const cv::Mat& gray, const std::vector<Candidate>& candidates,
                               std::vector<Detection>& inOut);
+
+  // The raw projector-on pair of the scene that position() and positionMore() are given next;
+  // empty Mats: none. With it, a side that has no edge in the gray image may still be told by
+  // the step down from the face's plane (pipeline/position/plane_step.h). The Mats are
+  // referenced, not copied: they must outlive the positioning of the scene.
+  // Errors: Errc::kCalibration when a size differs from the calibration,
+  // Errc::kInvalidArgument for only one image or a non-mono one.
+  Expected<void> setDotPair(const cv::Mat& left, const cv::Mat& right);
 
   // Pick order: higher layers first (top faces within half the smallest model height share a
   // layer), within a layer by descending x + y, ties by descending x.
@@ -81,10 +95,25 @@ class PositionStage {
   bool eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                       position::CaliperResult& sides, bool isolated) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
+  double sideStep(const Candidate& cand, const position::CaliperResult& r, int k,
+                  const position::StepParams& sp) const;
+  static bool sizeFits(double x, double y, double nominal, const position::CaliperParams& cp);
+  double edgeForPair(const position::CaliperResult& r, int k, double known, const position::CaliperParams& cp,
+                     Worker& w) const;
+  static void setAxis(position::CaliperResult& r, int axis, double pa, double pb);
+  bool keepEdges(position::CaliperResult& r, const bool* step, const position::CaliperParams& cp,
+                 position::CaliperResult& sides) const;
+  bool stepsDown(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                 position::CaliperResult& sides) const;
+  bool agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                       position::CaliperResult& sides) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
   bool crossesSeam(int model, const contour::Pose2& pose) const;
 
   position::CameraModel cam_;
+  position::DotPair dots_;     // the scene's, when given; leftCam is cam_
+  position::StepParams stepParams_, nearStepParams_;
+  cv::Mat dotLeft8_, dotRight8_;  // a 16-bit pair scaled to 8 bits
   cv::Size imageSize_;
   std::vector<ModelConfig> models_;
   PositionParams params_;

@@ -21,7 +21,7 @@ class DepalletizeStages final : public SceneStages {
     return detector_->extractCandidates(s.range, s.candidates);
   }
   Expected<void> position(SceneSlot& s) override {
-    if (auto ok = detector_->positionCandidates(s.range, s.gray, s.candidates, result_); !ok) return ok;
+    if (auto ok = detector_->positionCandidates(s.range, s.left, s.right, s.gray, s.candidates, result_); !ok) return ok;
     s.objects.assign(result_.objects.begin(), result_.objects.end());
     s.candidates.assign(detector_->lastCandidates().begin(), detector_->lastCandidates().end());
     return {};

@@ -296,5 +296,27 @@ TEST(Position, ErrorsNameTheImageSize) {
   EXPECT_NE(r.error().message.find("120x100"), std::string::npos);
 }
 
+TEST(Position, TheRandomDotPairIsCheckedBeforeUse) {
+  const StereoCalibration calib = makeCalibration();
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  const cv::Mat good = cv::Mat::zeros(calib.imageSize, CV_8U);
+  EXPECT_TRUE(stage->setDotPair(good, good));
+  EXPECT_TRUE(stage->setDotPair(cv::Mat(), cv::Mat()));  // none: the gray image alone
+  EXPECT_TRUE(stage->setDotPair(cv::Mat::zeros(calib.imageSize, CV_16U), cv::Mat::zeros(calib.imageSize, CV_16U)));
+  auto r = stage->setDotPair(good, cv::Mat());
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::kInvalidArgument);
+  EXPECT_NE(r.error().message.find("only one"), std::string::npos);
+  r = stage->setDotPair(good, cv::Mat::zeros(100, 120, CV_8U));
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::kCalibration);
+  EXPECT_NE(r.error().message.find("right image is 120x100"), std::string::npos);
+  r = stage->setDotPair(cv::Mat::zeros(calib.imageSize, CV_8UC3), good);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, Errc::kInvalidArgument);
+  EXPECT_NE(r.error().message.find("left image must be"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace pv

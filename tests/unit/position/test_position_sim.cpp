@@ -89,6 +89,21 @@ TEST(PositionOnSimulatedCell, TwoTrueFacesReplaceTheFaceOffsetBetweenThem) {
   EXPECT_EQ(scenesSucceeding(4242, {524}), 1);
 }
 
+// A side against a lower surface of the box's own brightness (the layer below, the floor) has
+// no edge in the gray image; in the random-dot pair the surface steps down from the box's
+// plane there, and the side is measured on that step. In scene 175 two boxes of a middle row
+// each have such a side beside a gap, with the far flank of the gap on their other side.
+TEST(PositionOnSimulatedCell, ASideWithoutAnEdgeIsMeasuredOnItsStep) {
+  EXPECT_GE(scenesSucceeding(2026, {327}) + scenesSucceeding(4242, {175}) + scenesSucceeding(303, {189}), 2);  // of 3
+}
+
+// A face against a floor of its brightness on one short side, a gap with the layer below
+// showing through it bright on the other: that strip's outer edge and a weak edge inside the
+// face made a pair of the model's size, 5.6 mm off. Its steps put the face back.
+TEST(PositionOnSimulatedCell, AFaceOnTheWrongPairOfEdgesMovesToItsSteps) {
+  EXPECT_EQ(scenesSucceeding(2026, {780}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed

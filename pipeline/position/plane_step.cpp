@@ -1,0 +1,163 @@
+#include "pipeline/position/plane_step.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace pv::position {
+namespace {
+
+constexpr int kMaxOffsets = 81;  // 2 * rangePx / stepPx + 1 at most
+
+bool bilinear8(const cv::Mat& m, float x, float y, float& v) {
+  if (!(x >= 0 && y >= 0 && x < static_cast<float>(m.cols - 1) && y < static_cast<float>(m.rows - 1))) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const float fx = x - static_cast<float>(x0), fy = y - static_cast<float>(y0);
+  const std::uint8_t* r0 = m.data + y0 * m.step[0] + x0;
+  const std::uint8_t* r1 = r0 + m.step[0];
+  const float top = r0[0] + fx * (r0[1] - r0[0]), bottom = r1[0] + fx * (r1[1] - r1[0]);
+  v = top + fy * (bottom - top);
+  return true;
+}
+
+// Sums of one part at one offset, for the normalized correlation of the two lines.
+struct LineSums {
+  double l = 0, r = 0, ll = 0, rr = 0, lr = 0;
+  int n = 0;
+  void add(double a, double b) {
+    l += a;
+    r += b;
+    ll += a * a;
+    rr += b * b;
+    lr += a * b;
+    ++n;
+  }
+  double ncc() const {
+    const double ml = l / n, mr = r / n;
+    const double vl = ll / n - ml * ml, vr = rr / n - mr * mr;
+    // Flat lines (both images saturated or black) correlate with nothing.
+    return vl > 1 && vr > 1 ? (lr / n - ml * mr) / std::sqrt(vl * vr) : 0.0;
+  }
+};
+
+// The first step going outward in one part's correlation profile (see sideSteps).
+// ensure(i) computes ncc[0..i] and valid[0..i] as far as they are not yet: the scan stops at
+// the step, so the offsets beyond it are never sampled.
+template <class Ensure>
+double firstStep(const double* ncc, const bool* valid, int count, int n, const StepParams& p, Ensure&& ensure) {
+  const int innerNeed = std::max(1, static_cast<int>(std::ceil(p.innerPx / p.stepPx)));
+  const int outerNeed = std::max(1, static_cast<int>(std::ceil(p.outerPx / p.stepPx)));
+  const int transition = std::max(1, static_cast<int>(std::lround(1.0 / p.stepPx)));
+  int run = 0, lastOn = -1000;
+  for (int i = 0; i < count; ++i) {
+    ensure(i);
+    if (!valid[i]) return std::numeric_limits<double>::quiet_NaN();
+    if (ncc[i] >= p.onPlane) {
+      ++run;
+      lastOn = i;
+      continue;
+    }
+    if (ncc[i] >= p.offPlane) {
+      if (i - lastOn > transition) run = 0;
+      continue;
+    }
+    // Below the plane's correlation: a step when an on-plane run ends at most a pixel before
+    // and the plane does not come back right after (down a gap, the lines of the lower
+    // surface correlate by chance now and then, never as on the plane).
+    bool holds = run >= innerNeed && i - lastOn <= transition && i + outerNeed < count;
+    if (holds) ensure(i + outerNeed);
+    for (int k = 1; holds && k <= outerNeed; ++k) holds = valid[i + k] && ncc[i + k] < p.onPlane;
+    if (holds) {
+      const double t = (ncc[i - 1] - p.offPlane) / (ncc[i - 1] - ncc[i]);  // ncc[i - 1] >= offPlane
+      return (i - 1 - n + t) * p.stepPx;
+    }
+    run = 0;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// One sample's line of offsets in both images: its first point and the step per offset.
+struct SampleLine {
+  float lx, ly, ldx, ldy, rx, ry, rdx, rdy;
+};
+constexpr int kMaxPartSamples = 512;  // a longer part is sampled more sparsely
+
+}  // namespace
+
+std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& view, double z,
+                                            const contour::Pose2& pose, double w, double h, int side,
+                                            const StepParams& p, int needed) {
+  std::array<double, kStepSegments> out;
+  out.fill(std::numeric_limits<double>::quiet_NaN());
+  if (!pair.valid()) return out;
+  const int n = std::min((kMaxOffsets - 1) / 2, static_cast<int>(std::lround(p.rangePx / p.stepPx)));
+  const int count = 2 * n + 1;
+  // Side k's line: its centre, outward normal and direction along it.
+  static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
+  const double a = pose.angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
+  const double ox = kOutX[side] * c - kOutY[side] * s, oy = kOutX[side] * s + kOutY[side] * c, tx = -oy, ty = ox;
+  const double half = side % 2 == 0 ? w / 2 : h / 2, length = side % 2 == 0 ? h : w;
+  const double cx = pose.x + half * ox, cy = pose.y + half * oy;
+  const double usable = length * (1 - 2 * p.cornerShare);
+  const int samples = std::max(kStepSegments, static_cast<int>(usable / p.spacingPx));
+  // A view pixel is the robot point on the view's plane; the face's point is on the same ray
+  // of the left camera at the face's height.
+  const cv::Point3d C = pair.leftCam.centreInRobot;
+  const double toFace = std::abs(view.z - C.z) > 1e-9 ? (z - C.z) / (view.z - C.z) : 1.0;
+  // Projected at both ends of a sample's offsets and linear between them: over a few dozen
+  // pixels the plane's homography and the lens distortion bend the line by far less than a
+  // hundredth of a pixel.
+  auto project = [&](double along, double off, cv::Point2d& pl, cv::Point2d& pr) {
+    const cv::Point2d q = view.toRobot(cx + along * tx + off * ox, cy + along * ty + off * oy);
+    const cv::Point3d P(C.x + (q.x - C.x) * toFace, C.y + (q.y - C.y) * toFace, z);
+    pl = projectToImage(pair.leftCam, P);
+    pr = projectToImage(pair.rightCam, P);
+  };
+  int missing = 0;
+  for (int part = 0; part < kStepSegments; ++part) {
+    const int first = part * samples / kStepSegments, last = (part + 1) * samples / kStepSegments;
+    const int m = std::min(kMaxPartSamples, last - first);
+    SampleLine lines[kMaxPartSamples];
+    for (int k = 0; k < m; ++k) {
+      const double j = first + (k + 0.5) * (last - first) / m - 0.5;
+      const double along = -usable / 2 + (j + 0.5) * usable / samples;
+      cv::Point2d l0, r0, l1, r1;
+      project(along, -n * p.stepPx, l0, r0);
+      project(along, n * p.stepPx, l1, r1);
+      const cv::Point2d dl = (l1 - l0) / (2.0 * n), dr = (r1 - r0) / (2.0 * n);
+      lines[k] = {static_cast<float>(l0.x), static_cast<float>(l0.y), static_cast<float>(dl.x), static_cast<float>(dl.y),
+                  static_cast<float>(r0.x), static_cast<float>(r0.y), static_cast<float>(dr.x), static_cast<float>(dr.y)};
+    }
+    double ncc[kMaxOffsets];
+    bool valid[kMaxOffsets];
+    int computed = 0;
+    auto ensure = [&](int upTo) {
+      for (; computed <= upTo; ++computed) {
+        const int i = computed;
+        LineSums sums;
+        for (int k = 0; k < m; ++k) {
+          const SampleLine& L = lines[k];
+          float vl, vr;
+          if (bilinear8(pair.left, L.lx + i * L.ldx, L.ly + i * L.ldy, vl) &&
+              bilinear8(pair.right, L.rx + i * L.rdx, L.ry + i * L.rdy, vr))
+            sums.add(vl, vr);
+        }
+        valid[i] = 2 * sums.n >= m && sums.n >= 4;
+        ncc[i] = valid[i] ? sums.ncc() : 0.0;
+      }
+    };
+    out[static_cast<size_t>(part)] = firstStep(ncc, valid, count, n, p, ensure);
+    if (!std::isfinite(out[static_cast<size_t>(part)]) && ++missing > kStepSegments - needed) break;
+  }
+  return out;
+}
+
+double stepSupport(const std::array<double, kStepSegments>& steps, double tolPx) {
+  int hits = 0;
+  for (double s : steps)
+    if (std::abs(s) <= tolPx) ++hits;  // false for NaN
+  return static_cast<double>(hits) / kStepSegments;
+}
+
+}  // namespace pv::position

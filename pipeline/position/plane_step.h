@@ -1,0 +1,56 @@
+#pragma once
+// Where a face's side steps down from the face's plane, seen in the random-dot pair.
+//
+// A side of a box top against a lower surface of the same brightness (the layer below, the
+// pallet, the floor) has no edge in the gray image. The step is still there in the pair of
+// projector-on images: both are sampled at the points of the face's plane z = h, which the
+// two cameras see at different image positions. Where the surface lies on that plane they see
+// the same dots there; beyond the side, on the lower surface or down a gap, each sees other
+// dots. Along a side the normalized correlation of the two lines of samples at each outward
+// offset falls from about 1 to about 0 where the side is, within a pixel, over a single
+// sample's width: no correlation window blurs it.
+
+#include <array>
+
+#include <opencv2/core.hpp>
+
+#include "pipeline/contour/contour.h"
+#include "pipeline/position/top_view.h"
+
+namespace pv::position {
+
+// The raw projector-on pair and its cameras (robot frame).
+struct DotPair {
+  cv::Mat left, right;  // CV_8UC1, the calibration's size
+  CameraModel leftCam, rightCam;
+  bool valid() const { return !left.empty() && !right.empty(); }
+};
+
+struct StepParams {
+  double rangePx = 6;        // outward offsets searched either way of the side's line, view pixels
+  double stepPx = 0.5;       // ... at this step
+  double spacingPx = 1;      // samples along the side
+  double cornerShare = 0.1;  // share of the side left out at each end
+  double onPlane = 0.8;      // correlation inside the step, over at least innerPx ...
+  double innerPx = 2;
+  double offPlane = 0.5;     // ... falls below this at the step ...
+  double outerPx = 1;        // ... and stays below onPlane for this much further
+};
+
+constexpr int kStepSegments = 4;  // a side is judged in this many equal parts
+
+// Per part of side k of the w x h face at `pose` (pixels of `view`, whose plane is view.z; the
+// face lies at height z), the outward offset of the step from the side's line in view
+// pixels: the first offset, going outward, where the correlation falls below offPlane within
+// a pixel of a run of at least innerPx at onPlane or above (linear between the samples), and
+// stays below onPlane for outerPx more. NaN for a part with no such step (its surface
+// continues at the face's height, or the part leaves the images). With `needed` > 0 it stops
+// once fewer than that many parts can have a step (the rest are NaN).
+std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& view, double z,
+                                            const contour::Pose2& pose, double w, double h, int side,
+                                            const StepParams& params, int needed = 0);
+
+// Share of the parts of side k whose step lies within tolPx of the side's line.
+double stepSupport(const std::array<double, kStepSegments>& steps, double tolPx);
+
+}  // namespace pv::position
