@@ -514,11 +514,14 @@ void PositionStage::setAxis(position::CaliperResult& r, int axis, double pa, dou
 }
 
 // Whether every side of `r` not in `step` still has its edge; then `sides` becomes `r`.
+// Either polarity: a side may have been measured on an edge of the other one (eitherPolarity).
 bool PositionStage::keepEdges(position::CaliperResult& r, const bool* step, const position::CaliperParams& cp,
                               position::CaliperResult& sides) const {
+  position::CaliperParams either = cp;
+  either.ignorePolarity = true;
   for (int k = 0; k < 4; ++k) {
     if (step[k]) continue;
-    r.support[k] = position::sideSupport(gx_, gy_, r.pose, r.width, r.height, k, 0.0, cp);
+    r.support[k] = position::sideSupport(gx_, gy_, r.pose, r.width, r.height, k, 0.0, either);
     if (r.support[k] < kMinSideSupport) return false;
   }
   sides = r;

@@ -104,6 +104,13 @@ TEST(PositionOnSimulatedCell, AFaceOnTheWrongPairOfEdgesMovesToItsSteps) {
   EXPECT_EQ(scenesSucceeding(2026, {780}), 1);
 }
 
+// A face with one side of the other polarity (beside something brighter than itself), moved
+// by its steps: that side keeps its edge of either polarity (it lost it when only the face's
+// own polarity counted, and the face was missed).
+TEST(PositionOnSimulatedCell, ASideOfTheOtherPolarityKeepsItsEdgeWhenTheStepsMoveTheFace) {
+  EXPECT_EQ(scenesSucceeding(9001, {47}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
