@@ -153,11 +153,4 @@ std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& 
   return out;
 }
 
-double stepSupport(const std::array<double, kStepSegments>& steps, double tolPx) {
-  int hits = 0;
-  for (double s : steps)
-    if (std::abs(s) <= tolPx) ++hits;  // false for NaN
-  return static_cast<double>(hits) / kStepSegments;
-}
-
 }  // namespace pv::position

@@ -50,7 +50,4 @@ std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& 
                                             const contour::Pose2& pose, double w, double h, int side,
                                             const StepParams& params, int needed = 0);
 
-// Share of the parts of side k whose step lies within tolPx of the side's line.
-double stepSupport(const std::array<double, kStepSegments>& steps, double tolPx);
-
 }  // namespace pv::position

@@ -485,21 +485,24 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
   return agree >= needed ? sum / agree : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Whether outward offsets x and y of the two sides of an axis of nominal size `nominal` give
-// a face of the model's size, as the caliper pairs edges (pipeline/position/sides.h).
-bool PositionStage::sizeFits(double x, double y, double nominal, const position::CaliperParams& cp) {
+// Whether moving the sides of `axis` of `r` out by x (side `axis`) and y (the opposite one)
+// gives a face of the model's size, as the caliper pairs edges (pipeline/position/sides.h).
+bool PositionStage::sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
+                             const position::CaliperParams& cp) const {
+  const double nominal = models_[static_cast<size_t>(model)].sizeMm[static_cast<size_t>(axis)] / top_.pxMm;
+  const double change = (axis == 0 ? r.width : r.height) + x + y - nominal;
   const double tol = cp.sizeTolerance * nominal + 1.0;
-  return x + y <= tol && x + y >= -tol - cp.shrinkPx;
+  return change <= tol && change >= -tol - cp.shrinkPx;
 }
 
-// The innermost edge of side k of `r` that pairs with the other side of its axis at outward
-// offset `known` at the model's size; NaN if none.
-double PositionStage::edgeForPair(const position::CaliperResult& r, int k, double known,
+// The innermost edge of side k of `r` that pairs with the other side of its axis moved out
+// by `known` at the model's size; NaN if none.
+double PositionStage::edgeForPair(const position::CaliperResult& r, int k, double known, int model,
                                   const position::CaliperParams& cp, Worker& w) const {
   position::sideProfile(gx_, gy_, r.pose, r.width, r.height, k, cp, w.caliper.profile, w.caliper.hits);
   position::profilePeaks(w.caliper.profile, w.caliper.hits, cp, w.caliper.last[0]);
   for (double off : w.caliper.last[0].offsets)
-    if (sizeFits(known, off, k % 2 == 0 ? r.width : r.height, cp)) return off;
+    if (sizeFits(r, k % 2, model, known, off, cp)) return off;
   return std::numeric_limits<double>::quiet_NaN();
 }
 
@@ -559,7 +562,7 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
       // The other side of the pair: its innermost edge that fits, or its step.
       const int other = step[a] ? b : a;
       double& into = step[a] ? pb : pa;
-      into = edgeForPair(r, other, step[a] ? pa : pb, cp, w);
+      into = edgeForPair(r, other, step[a] ? pa : pb, cand.modelIndex, cp, w);
       if (!std::isfinite(into)) {
         if (++steps > kMaxStepSides) return false;
         step[other] = true;
@@ -567,7 +570,7 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
         if (!std::isfinite(into)) return false;
       }
     }
-    if (!sizeFits(pa, pb, axis == 0 ? r.width : r.height, cp)) return false;
+    if (!sizeFits(r, axis, cand.modelIndex, pa, pb, cp)) return false;
     setAxis(r, axis, pa, pb);
   }
   return keepEdges(r, step, cp, sides);
@@ -590,15 +593,14 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
     const double sa = sideStep(cand, r, a, nearStepParams_), sb = sideStep(cand, r, b, nearStepParams_);
     const bool offA = std::abs(sa) > kStepOffPx, offB = std::abs(sb) > kStepOffPx;  // false for NaN
     if (!offA && !offB) continue;
-    const double nominal = axis == 0 ? r.width : r.height;
     double pa = sa, pb = sb;
-    if (!std::isfinite(sa) || !std::isfinite(sb) || !sizeFits(sa, sb, nominal, cp)) {
+    if (!std::isfinite(sa) || !std::isfinite(sb) || !sizeFits(r, axis, cand.modelIndex, sa, sb, cp)) {
       // One side is off: its step, with the innermost edge of the other side that fits.
       if (offA) {
-        pb = edgeForPair(r, b, sa, cp, w);
+        pb = edgeForPair(r, b, sa, cand.modelIndex, cp, w);
         step[a] = true;
       } else {
-        pa = edgeForPair(r, a, sb, cp, w);
+        pa = edgeForPair(r, a, sb, cand.modelIndex, cp, w);
         step[b] = true;
       }
       if (!std::isfinite(pa) || !std::isfinite(pb)) return false;

@@ -97,9 +97,10 @@ class PositionStage {
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k,
                   const position::StepParams& sp) const;
-  static bool sizeFits(double x, double y, double nominal, const position::CaliperParams& cp);
-  double edgeForPair(const position::CaliperResult& r, int k, double known, const position::CaliperParams& cp,
-                     Worker& w) const;
+  bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
+                const position::CaliperParams& cp) const;
+  double edgeForPair(const position::CaliperResult& r, int k, double known, int model,
+                     const position::CaliperParams& cp, Worker& w) const;
   static void setAxis(position::CaliperResult& r, int axis, double pa, double pb);
   bool keepEdges(position::CaliperResult& r, const bool* step, const position::CaliperParams& cp,
                  position::CaliperResult& sides) const;

@@ -106,8 +106,7 @@ TEST_F(PlaneStep, EachSideAgainstTheLowerSurfaceStepsOnItsLine) {
   StepParams p;
   for (int side : {1, 2, 3}) {
     const auto steps = sideSteps(*pair_, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), side, p);
-    for (double s : steps) EXPECT_NEAR(s, 0.0, 0.75) << "side " << side;
-    EXPECT_EQ(stepSupport(steps, 0.75), 1.0) << "side " << side;
+    for (double s : steps) EXPECT_NEAR(s, 0.0, 0.75) << "side " << side;  // false for NaN
   }
 }
 
@@ -116,7 +115,6 @@ TEST_F(PlaneStep, ASideAgainstANeighbourOfItsHeightHasNoStep) {
   const contour::Pose2 pose = face(view);
   const auto steps = sideSteps(*pair_, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), 0, StepParams{});
   for (double s : steps) EXPECT_TRUE(std::isnan(s)) << s;
-  EXPECT_EQ(stepSupport(steps, 2.0), 0.0);
 }
 
 TEST_F(PlaneStep, AFaceOffItsPlaceSeesTheStepWhereTheSideIs) {
@@ -172,13 +170,6 @@ TEST_F(PlaneStep, AScanThatMayStopEarlyFindsTheSameSteps) {
     EXPECT_TRUE(std::isfinite(early[i]));
     EXPECT_EQ(early[i], all[i]);
   }
-}
-
-TEST(StepSupport, CountsThePartsWithinTolerance) {
-  const double nan = std::nan("");
-  EXPECT_EQ(stepSupport({0.2, -0.4, 1.5, nan}, 1.0), 0.5);
-  EXPECT_EQ(stepSupport({nan, nan, nan, nan}, 1.0), 0.0);
-  EXPECT_EQ(stepSupport({0, 0, 0, 0}, 0.0), 1.0);
 }
 
 }  // namespace
