@@ -61,6 +61,16 @@ constexpr double kNearStepPx = 8;
 constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
+// An 8-bit mono image as it is, or a 16-bit one scaled so that its maximum is 255 (into
+// `scaled`, never into the caller's image).
+cv::Mat eightBit(const cv::Mat& m, cv::Mat& scaled) {
+  if (m.depth() == CV_8U) return m;
+  double mx = 0;
+  cv::minMaxLoc(m, nullptr, &mx);
+  m.convertTo(scaled, CV_8U, mx > 0 ? 255.0 / mx : 1.0);
+  return scaled;
+}
+
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
 
 bool isolatedInRange(const Candidate& c) { return c.score >= kIsolatedBoundary && c.inside >= kIsolatedInside; }
@@ -146,13 +156,7 @@ Expected<void> PositionStage::prepareGray(const cv::Mat& gray) {
     return fail(Errc::kCalibration, "gray image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) +
                                         ", the calibration is for " + std::to_string(imageSize_.width) + "x" +
                                         std::to_string(imageSize_.height));
-  if (gray.depth() == CV_8U) {
-    gray8_ = gray;
-  } else {
-    double mx = 0;
-    cv::minMaxLoc(gray, nullptr, &mx);
-    gray.convertTo(gray8_, CV_8U, mx > 0 ? 255.0 / mx : 1.0);
-  }
+  gray8_ = eightBit(gray, grayScaled_);
   return {};
 }
 
@@ -174,16 +178,7 @@ Expected<void> PositionStage::setDotPair(const cv::Mat& left, const cv::Mat& rig
                                           "x" + std::to_string(m.rows) + ", the calibration is for " +
                                           std::to_string(imageSize_.width) + "x" + std::to_string(imageSize_.height));
   }
-  for (int i = 0; i < 2; ++i) {
-    if (in[i]->depth() == CV_8U) {
-      *to[i] = *in[i];
-    } else {
-      double mx = 0;
-      cv::minMaxLoc(*in[i], nullptr, &mx);
-      in[i]->convertTo(*scaled[i], CV_8U, mx > 0 ? 255.0 / mx : 1.0);
-      *to[i] = *scaled[i];
-    }
-  }
+  for (int i = 0; i < 2; ++i) *to[i] = eightBit(*in[i], *scaled[i]);
   return {};
 }
 

@@ -114,7 +114,7 @@ class PositionStage {
   position::CameraModel cam_;
   position::DotPair dots_;     // the scene's, when given; leftCam is cam_
   position::StepParams stepParams_, nearStepParams_;
-  cv::Mat dotLeft8_, dotRight8_;  // a 16-bit pair scaled to 8 bits
+  cv::Mat grayScaled_, dotLeft8_, dotRight8_;  // 16-bit images scaled to 8 bits
   cv::Size imageSize_;
   std::vector<ModelConfig> models_;
   PositionParams params_;
