@@ -33,11 +33,13 @@ struct LineSums {
     lr += a * b;
     ++n;
   }
+  double varianceL() const { return ll / n - (l / n) * (l / n); }
+  double varianceR() const { return rr / n - (r / n) * (r / n); }
+  // Flat lines (both images saturated or black) correlate with nothing.
+  bool textured() const { return varianceL() > 1 && varianceR() > 1; }
   double ncc() const {
     const double ml = l / n, mr = r / n;
-    const double vl = ll / n - ml * ml, vr = rr / n - mr * mr;
-    // Flat lines (both images saturated or black) correlate with nothing.
-    return vl > 1 && vr > 1 ? (lr / n - ml * mr) / std::sqrt(vl * vr) : 0.0;
+    return textured() ? (lr / n - ml * mr) / std::sqrt(varianceL() * varianceR()) : 0.0;
   }
 };
 
@@ -83,6 +85,82 @@ struct SampleLine {
 };
 constexpr int kMaxPartSamples = 512;  // a longer part is sampled more sparsely
 
+// Side k of a face: its line in the view and the projection of its points into both images.
+class SideFrame {
+ public:
+  SideFrame(const DotPair& pair, const TopView& view, double z, const contour::Pose2& pose, double w, double h,
+            int side, const StepParams& p)
+      : pair_(pair), view_(view), z_(z) {
+    // Side k's line: its centre, outward normal and direction along it.
+    static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
+    const double a = pose.angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
+    ox_ = kOutX[side] * c - kOutY[side] * s;
+    oy_ = kOutX[side] * s + kOutY[side] * c;
+    tx_ = -oy_;
+    ty_ = ox_;
+    const double half = side % 2 == 0 ? w / 2 : h / 2, length = side % 2 == 0 ? h : w;
+    cx_ = pose.x + half * ox_;
+    cy_ = pose.y + half * oy_;
+    usable_ = length * (1 - 2 * p.cornerShare);
+    samples_ = std::max(kStepSegments, static_cast<int>(usable_ / p.spacingPx));
+    // A view pixel is the robot point on the view's plane; the face's point is on the same
+    // ray of the left camera at the face's height.
+    C_ = pair.leftCam.centreInRobot;
+    toFace_ = std::abs(view.z - C_.z) > 1e-9 ? (z - C_.z) / (view.z - C_.z) : 1.0;
+  }
+
+  // The sample lines of one part over outward offsets from..to, in `count` - 1 equal steps.
+  // Projected at both ends and linear between them: over a few dozen pixels the plane's
+  // homography and the lens distortion bend the line by far less than a hundredth of a pixel.
+  int partLines(int part, double from, double to, int count, SampleLine* lines) const {
+    const int first = part * samples_ / kStepSegments, last = (part + 1) * samples_ / kStepSegments;
+    const int m = std::min(kMaxPartSamples, last - first);
+    const double steps = std::max(1, count - 1);
+    for (int k = 0; k < m; ++k) {
+      const double j = first + (k + 0.5) * (last - first) / m - 0.5;
+      const double along = -usable_ / 2 + (j + 0.5) * usable_ / samples_;
+      cv::Point2d l0, r0, l1, r1;
+      project(along, from, l0, r0);
+      project(along, to, l1, r1);
+      const cv::Point2d dl = (l1 - l0) / steps, dr = (r1 - r0) / steps;
+      lines[k] = {static_cast<float>(l0.x), static_cast<float>(l0.y), static_cast<float>(dl.x), static_cast<float>(dl.y),
+                  static_cast<float>(r0.x), static_cast<float>(r0.y), static_cast<float>(dr.x), static_cast<float>(dr.y)};
+    }
+    return m;
+  }
+
+  // The sums of the m lines' samples at offset index i (only the samples inside both images).
+  LineSums sums(const SampleLine* lines, int m, int i) const {
+    LineSums out;
+    for (int k = 0; k < m; ++k) {
+      const SampleLine& L = lines[k];
+      float vl, vr;
+      if (bilinear8(pair_.left, L.lx + i * L.ldx, L.ly + i * L.ldy, vl) &&
+          bilinear8(pair_.right, L.rx + i * L.rdx, L.ry + i * L.rdy, vr))
+        out.add(vl, vr);
+    }
+    return out;
+  }
+
+ private:
+  void project(double along, double off, cv::Point2d& pl, cv::Point2d& pr) const {
+    const cv::Point2d q = view_.toRobot(cx_ + along * tx_ + off * ox_, cy_ + along * ty_ + off * oy_);
+    const cv::Point3d P(C_.x + (q.x - C_.x) * toFace_, C_.y + (q.y - C_.y) * toFace_, z_);
+    pl = projectToImage(pair_.leftCam, P);
+    pr = projectToImage(pair_.rightCam, P);
+  }
+
+  const DotPair& pair_;
+  const TopView& view_;
+  double z_;
+  double ox_, oy_, tx_, ty_, cx_, cy_, usable_, toFace_;
+  int samples_;
+  cv::Point3d C_;
+};
+
+// Whether a part's sums come from enough of its m samples.
+bool enough(const LineSums& s, int m) { return 2 * s.n >= m && s.n >= 4; }
+
 }  // namespace
 
 std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& view, double z,
@@ -93,62 +171,39 @@ std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& 
   if (!pair.valid()) return out;
   const int n = std::min((kMaxOffsets - 1) / 2, static_cast<int>(std::lround(p.rangePx / p.stepPx)));
   const int count = 2 * n + 1;
-  // Side k's line: its centre, outward normal and direction along it.
-  static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
-  const double a = pose.angleDeg * CV_PI / 180.0, c = std::cos(a), s = std::sin(a);
-  const double ox = kOutX[side] * c - kOutY[side] * s, oy = kOutX[side] * s + kOutY[side] * c, tx = -oy, ty = ox;
-  const double half = side % 2 == 0 ? w / 2 : h / 2, length = side % 2 == 0 ? h : w;
-  const double cx = pose.x + half * ox, cy = pose.y + half * oy;
-  const double usable = length * (1 - 2 * p.cornerShare);
-  const int samples = std::max(kStepSegments, static_cast<int>(usable / p.spacingPx));
-  // A view pixel is the robot point on the view's plane; the face's point is on the same ray
-  // of the left camera at the face's height.
-  const cv::Point3d C = pair.leftCam.centreInRobot;
-  const double toFace = std::abs(view.z - C.z) > 1e-9 ? (z - C.z) / (view.z - C.z) : 1.0;
-  // Projected at both ends of a sample's offsets and linear between them: over a few dozen
-  // pixels the plane's homography and the lens distortion bend the line by far less than a
-  // hundredth of a pixel.
-  auto project = [&](double along, double off, cv::Point2d& pl, cv::Point2d& pr) {
-    const cv::Point2d q = view.toRobot(cx + along * tx + off * ox, cy + along * ty + off * oy);
-    const cv::Point3d P(C.x + (q.x - C.x) * toFace, C.y + (q.y - C.y) * toFace, z);
-    pl = projectToImage(pair.leftCam, P);
-    pr = projectToImage(pair.rightCam, P);
-  };
+  const SideFrame frame(pair, view, z, pose, w, h, side, p);
   int missing = 0;
   for (int part = 0; part < kStepSegments; ++part) {
-    const int first = part * samples / kStepSegments, last = (part + 1) * samples / kStepSegments;
-    const int m = std::min(kMaxPartSamples, last - first);
     SampleLine lines[kMaxPartSamples];
-    for (int k = 0; k < m; ++k) {
-      const double j = first + (k + 0.5) * (last - first) / m - 0.5;
-      const double along = -usable / 2 + (j + 0.5) * usable / samples;
-      cv::Point2d l0, r0, l1, r1;
-      project(along, -n * p.stepPx, l0, r0);
-      project(along, n * p.stepPx, l1, r1);
-      const cv::Point2d dl = (l1 - l0) / (2.0 * n), dr = (r1 - r0) / (2.0 * n);
-      lines[k] = {static_cast<float>(l0.x), static_cast<float>(l0.y), static_cast<float>(dl.x), static_cast<float>(dl.y),
-                  static_cast<float>(r0.x), static_cast<float>(r0.y), static_cast<float>(dr.x), static_cast<float>(dr.y)};
-    }
+    const int m = frame.partLines(part, -n * p.stepPx, n * p.stepPx, count, lines);
     double ncc[kMaxOffsets];
     bool valid[kMaxOffsets];
     int computed = 0;
     auto ensure = [&](int upTo) {
       for (; computed <= upTo; ++computed) {
-        const int i = computed;
-        LineSums sums;
-        for (int k = 0; k < m; ++k) {
-          const SampleLine& L = lines[k];
-          float vl, vr;
-          if (bilinear8(pair.left, L.lx + i * L.ldx, L.ly + i * L.ldy, vl) &&
-              bilinear8(pair.right, L.rx + i * L.rdx, L.ry + i * L.rdy, vr))
-            sums.add(vl, vr);
-        }
-        valid[i] = 2 * sums.n >= m && sums.n >= 4;
-        ncc[i] = valid[i] ? sums.ncc() : 0.0;
+        const LineSums sums = frame.sums(lines, m, computed);
+        valid[computed] = enough(sums, m);
+        ncc[computed] = valid[computed] ? sums.ncc() : 0.0;
       }
     };
     out[static_cast<size_t>(part)] = firstStep(ncc, valid, count, n, p, ensure);
     if (!std::isfinite(out[static_cast<size_t>(part)]) && ++missing > kStepSegments - needed) break;
+  }
+  return out;
+}
+
+std::array<double, kStepSegments> sideCorrelation(const DotPair& pair, const TopView& view, double z,
+                                                  const contour::Pose2& pose, double w, double h, int side,
+                                                  double offsetPx, const StepParams& p) {
+  std::array<double, kStepSegments> out;
+  out.fill(std::numeric_limits<double>::quiet_NaN());
+  if (!pair.valid()) return out;
+  const SideFrame frame(pair, view, z, pose, w, h, side, p);
+  for (int part = 0; part < kStepSegments; ++part) {
+    SampleLine lines[kMaxPartSamples];
+    const int m = frame.partLines(part, offsetPx, offsetPx, 1, lines);
+    const LineSums sums = frame.sums(lines, m, 0);
+    if (enough(sums, m) && sums.textured()) out[static_cast<size_t>(part)] = sums.ncc();
   }
   return out;
 }

@@ -50,4 +50,11 @@ std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& 
                                             const contour::Pose2& pose, double w, double h, int side,
                                             const StepParams& params, int needed = 0);
 
+// Per part of side k (as in sideSteps), the correlation of the two lines at one outward
+// offset: about 1 where the part lies on the face's plane there, about 0 where it does not.
+// NaN for a part that leaves the images or whose lines are flat (saturated, black, no dots).
+std::array<double, kStepSegments> sideCorrelation(const DotPair& pair, const TopView& view, double z,
+                                                  const contour::Pose2& pose, double w, double h, int side,
+                                                  double offsetPx, const StepParams& params);
+
 }  // namespace pv::position

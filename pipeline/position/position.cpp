@@ -57,7 +57,10 @@ constexpr int kMaxStepSides = 2;
 constexpr double kStepSupport = 0.75;
 constexpr double kStepAgreePx = 1;
 constexpr double kStepOffPx = 2.5;
-constexpr double kNearStepPx = 8;
+constexpr double kNearStepPx = 10;
+// A side with no step near it whose rim inside (kNearStepPx in) lies off the face's plane
+// has its step deeper inside: searched up to kDeepStepPx further in.
+constexpr double kDeepStepPx = 30;
 constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
@@ -480,6 +483,26 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
   return agree >= needed ? sum / agree : std::numeric_limits<double>::quiet_NaN();
 }
 
+// The step of side k of `r` deeper inside than nearStepParams_ searches, when the side's rim
+// there lies off the face's plane in most parts (the face reaches beyond its box's side by
+// more than kNearStepPx); NaN otherwise. Flat lines (the projector's shadow, a saturated
+// label) say nothing.
+double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
+  const auto inside =
+      position::sideCorrelation(dots_, top_, cand.z, r.pose, r.width, r.height, k, -kNearStepPx, nearStepParams_);
+  const int offPlane = static_cast<int>(std::count_if(
+      inside.begin(), inside.end(), [&](double v) { return v < nearStepParams_.offPlane; }));  // false for NaN
+  if (offPlane < static_cast<int>(std::ceil(kStepSupport * position::kStepSegments))) return std::numeric_limits<double>::quiet_NaN();
+  // Side k moved in to the middle of the deeper search, whose range reaches kNearStepPx in.
+  const double depth = std::min(kDeepStepPx, 0.25 * (k % 2 == 0 ? r.width : r.height));
+  const double centre = kNearStepPx + depth / 2;
+  position::CaliperResult in = r;
+  setAxis(in, k % 2, k < 2 ? -centre : 0, k < 2 ? 0 : -centre);
+  position::StepParams deep = nearStepParams_;
+  deep.rangePx = depth / 2;
+  return sideStep(cand, in, k, deep) - centre;
+}
+
 // Whether moving the sides of `axis` of `r` out by x (side `axis`) and y (the opposite one)
 // gives a face of the model's size, as the caliper pairs edges (pipeline/position/sides.h).
 bool PositionStage::sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
@@ -585,24 +608,30 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
   bool moved = false;
   for (int axis = 0; axis < 2; ++axis) {
     const int a = axis, b = axis + 2;
-    const double sa = sideStep(cand, r, a, nearStepParams_), sb = sideStep(cand, r, b, nearStepParams_);
+    double sa = sideStep(cand, r, a, nearStepParams_), sb = sideStep(cand, r, b, nearStepParams_);
+    if (!std::isfinite(sa)) sa = deepStep(cand, r, a);
+    if (!std::isfinite(sb)) sb = deepStep(cand, r, b);
     const bool offA = std::abs(sa) > kStepOffPx, offB = std::abs(sb) > kStepOffPx;  // false for NaN
     if (!offA && !offB) continue;
-    double pa = sa, pb = sb;
-    if (!std::isfinite(sa) || !std::isfinite(sb) || !sizeFits(r, axis, cand.modelIndex, sa, sb, cp)) {
-      // One side is off: its step, with the innermost edge of the other side that fits.
-      if (offA) {
-        pb = edgeForPair(r, b, sa, cand.modelIndex, cp, w);
-        step[a] = true;
-      } else {
-        pa = edgeForPair(r, a, sb, cand.modelIndex, cp, w);
-        step[b] = true;
-      }
-      if (!std::isfinite(pa) || !std::isfinite(pb)) return false;
-    } else {
+    if (std::isfinite(sa) && std::isfinite(sb) && sizeFits(r, axis, cand.modelIndex, sa, sb, cp)) {
       step[a] = step[b] = true;
+      setAxis(r, axis, sa, sb);
+    } else {
+      // One side is off: the face moves onto its step, and the other side is its innermost
+      // edge there that gives the model's size.
+      const int off = offA ? a : b, other = offA ? b : a;
+      const double by = offA ? sa : sb;
+      setAxis(r, axis, off == a ? by : -by, off == a ? -by : by);
+      double into = edgeForPair(r, other, 0, cand.modelIndex, cp, w);
+      if (!std::isfinite(into)) {
+        // No edge there: the other side's own step (a gap's far flank was its edge).
+        into = sideStep(cand, r, other, nearStepParams_);
+        if (!std::isfinite(into) || !sizeFits(r, axis, cand.modelIndex, 0, into, cp)) return false;
+        step[other] = true;
+      }
+      step[off] = true;
+      setAxis(r, axis, other == a ? into : 0, other == b ? into : 0);
     }
-    setAxis(r, axis, pa, pb);
     moved = true;
   }
   return !moved || keepEdges(r, step, cp, sides);

@@ -99,6 +99,7 @@ class PositionStage {
                   const position::StepParams& sp) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
                 const position::CaliperParams& cp) const;
+  double deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const;
   double edgeForPair(const position::CaliperResult& r, int k, double known, int model,
                      const position::CaliperParams& cp, Worker& w) const;
   static void setAxis(position::CaliperResult& r, int axis, double pa, double pb);

@@ -172,5 +172,40 @@ TEST_F(PlaneStep, AScanThatMayStopEarlyFindsTheSameSteps) {
   }
 }
 
+TEST_F(PlaneStep, TheRimInsideASideLiesOnThePlaneAndBeyondItDoesNot) {
+  TopView view;
+  const contour::Pose2 pose = face(view);
+  const double w = px(view, kBoxL), h = px(view, kBoxW);
+  const StepParams p;
+  for (int side : {1, 2, 3}) {
+    for (double c : sideCorrelation(*pair_, view, kTopZ, pose, w, h, side, -3, p)) EXPECT_GT(c, 0.9) << "side " << side;
+    for (double c : sideCorrelation(*pair_, view, kTopZ, pose, w, h, side, 3, p))
+      EXPECT_LT(c, p.offPlane) << "side " << side;  // false for NaN
+  }
+  // Beside the neighbour of the same height the plane goes on.
+  for (double c : sideCorrelation(*pair_, view, kTopZ, pose, w, h, 0, 3, p)) EXPECT_GT(c, 0.9);
+  // A face 20 px beyond its box on side 2: its rim 10 px inside that side is still off the
+  // plane in most parts (the lower surface's lines correlate by chance now and then), and a
+  // search over 10 px either way finds no step there.
+  const double a = kBoxDeg * CV_PI / 180;
+  const contour::Pose2 off = face(view, -20 * std::cos(a), -20 * std::sin(a));
+  int offPlane = 0;
+  for (double c : sideCorrelation(*pair_, view, kTopZ, off, w, h, 2, -10, p)) offPlane += c < p.offPlane;
+  EXPECT_GE(offPlane, 3);
+  StepParams near;
+  near.rangePx = 10;
+  for (double s : sideSteps(*pair_, view, kTopZ, off, w, h, 2, near)) EXPECT_TRUE(std::isnan(s)) << s;
+}
+
+TEST_F(PlaneStep, FlatLinesGiveNoCorrelation) {
+  TopView view;
+  const contour::Pose2 pose = face(view);
+  DotPair flat = *pair_;
+  flat.left = cv::Mat(pair_->left.size(), CV_8U, cv::Scalar(255));
+  flat.right = cv::Mat(pair_->right.size(), CV_8U, cv::Scalar(255));
+  for (double c : sideCorrelation(flat, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), 1, -3, StepParams{}))
+    EXPECT_TRUE(std::isnan(c)) << c;
+}
+
 }  // namespace
 }  // namespace pv::position

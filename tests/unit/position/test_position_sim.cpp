@@ -111,6 +111,14 @@ TEST(PositionOnSimulatedCell, ASideOfTheOtherPolarityKeepsItsEdgeWhenTheStepsMov
   EXPECT_EQ(scenesSucceeding(9001, {47}), 1);
 }
 
+// Faces measured beyond their box's side by more than the steps' near search (10 px either
+// way; it was 8): in scene 787 a face 36 mm off, on a label's edge and the edge of the layer
+// below, whose rim inside that side lies off its plane: the step is found deeper inside and
+// the face moves onto it; in scene 949 a face 5 mm off whose step lay 7.5 px inside its side.
+TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
+  EXPECT_EQ(scenesSucceeding(5151, {787, 949}), 2);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
