@@ -61,6 +61,12 @@ constexpr double kNearStepPx = 10;
 // A side with no step near it whose rim inside (kNearStepPx in) lies off the face's plane
 // has its step deeper inside: searched up to kDeepStepPx further in.
 constexpr double kDeepStepPx = 30;
+// A face whose steps turn by kMinStepTurnDeg or more is measured again turned (turnWithSteps).
+constexpr double kStepLinePx = 0.6;
+constexpr double kStepTurnAgreeDeg = 1;
+constexpr double kMinStepTurnDeg = 0.7;
+constexpr int kStepTurnPasses = 3;
+constexpr double kStraighterShare = 0.5;
 constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
@@ -414,6 +420,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
+  turnWithSteps(cand, m, cp, w, sides);
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
   // beside a weak side pull it again. Otherwise the fit refines what S found.
@@ -463,9 +470,10 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
 // of the parts within kStepAgreePx of their median when at least kStepSupport of the parts
 // are; NaN otherwise.
 double PositionStage::sideStep(const Candidate& cand, const position::CaliperResult& r, int k,
-                               const position::StepParams& sp) const {
+                               const position::StepParams& sp, std::array<double, position::kStepSegments>* out) const {
   const int needed = static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
   const auto parts = position::sideSteps(dots_, top_, cand.z, r.pose, r.width, r.height, k, sp, needed);
+  if (out) *out = parts;
   double sorted[position::kStepSegments];
   int n = 0;
   for (double v : parts)
@@ -608,7 +616,7 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
   bool moved = false;
   for (int axis = 0; axis < 2; ++axis) {
     const int a = axis, b = axis + 2;
-    double sa = sideStep(cand, r, a, nearStepParams_), sb = sideStep(cand, r, b, nearStepParams_);
+    double sa = sideStep(cand, r, a, nearStepParams_, &w.steps[a]), sb = sideStep(cand, r, b, nearStepParams_, &w.steps[b]);
     if (!std::isfinite(sa)) sa = deepStep(cand, r, a);
     if (!std::isfinite(sb)) sb = deepStep(cand, r, b);
     const bool offA = std::abs(sa) > kStepOffPx, offB = std::abs(sb) > kStepOffPx;  // false for NaN
@@ -635,6 +643,126 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
     moved = true;
   }
   return !moved || keepEdges(r, step, cp, sides);
+}
+
+// The turn of the face `r` that puts its sides onto their steps (`parts`, per side, as
+// sideSteps gives them), degrees: the steps of a face turned against its box drift along
+// each side, by the side's length times the turn. Each side whose steps lie on a straight line
+// (at least 3 parts, within kStepLinePx; one part of four may be left out: a neighbour's
+// corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
+// must, within kStepTurnAgreeDeg of each other. NaN otherwise.
+double PositionStage::stepTurnDeg(const position::CaliperResult& r, const StepParts& parts) const {
+  double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
+  int sides = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double length = k % 2 == 0 ? r.height : r.width;
+    const double spacing = length * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
+    // The straight line through the parts' steps, all of them or all but the one left out.
+    double slope = 0, lever = 0, worst = 1e300;
+    for (int out = -1; out < position::kStepSegments; ++out) {
+      double n = 0, st = 0, ss = 0;
+      for (int i = 0; i < position::kStepSegments; ++i)
+        if (i != out && std::isfinite(parts[k][i])) {
+          ++n;
+          st += i;
+          ss += parts[k][i];
+        }
+      if (n < 3) continue;
+      const double tm = st / n, sm = ss / n;
+      double stt = 0, sts = 0;
+      for (int i = 0; i < position::kStepSegments; ++i)
+        if (i != out && std::isfinite(parts[k][i])) {
+          stt += (i - tm) * (i - tm);
+          sts += (i - tm) * (parts[k][i] - sm);
+        }
+      double residual = 0;
+      for (int i = 0; i < position::kStepSegments; ++i)
+        if (i != out && std::isfinite(parts[k][i]))
+          residual = std::max(residual, std::abs(sm + sts / stt * (i - tm) - parts[k][i]));
+      if (residual <= kStepLinePx && residual < worst) {
+        worst = residual;
+        slope = sts / stt;  // pixels per part
+        lever = stt * spacing * spacing;
+      }
+      if (out == -1 && residual <= kStepLinePx) break;  // all parts on one line
+    }
+    if (lever == 0) continue;
+    // Turned by d, a side's offset at distance t along it changes by -t * d.
+    const double deg = rad2deg(-std::atan(slope / spacing));
+    sum += deg * lever;
+    weight += lever;
+    lo = std::min(lo, deg);
+    hi = std::max(hi, deg);
+    ++sides;
+  }
+  if (sides < 2 || hi - lo > kStepTurnAgreeDeg) return std::numeric_limits<double>::quiet_NaN();
+  return sum / weight;
+}
+
+namespace {
+
+// How far the steps of a side (at least 3 parts) scatter about their median: the mean
+// absolute deviation, pixels; NaN with fewer parts. Straight along a side that lies along its
+// step, they scatter by a few tenths of a pixel.
+double stepScatter(const std::array<double, position::kStepSegments>& parts) {
+  double v[position::kStepSegments];
+  int n = 0;
+  for (double s : parts)
+    if (std::isfinite(s)) v[n++] = s;
+  if (n < 3) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(v, v + n);
+  const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  double sum = 0;
+  for (int i = 0; i < n; ++i) sum += std::abs(v[i] - median);
+  return sum / n;
+}
+
+// Whether the steps of `after` lie straighter along their sides than those of `before`: over
+// the sides with at least 3 parts in both (at least one), the scatter adds up to at most
+// kStraighterShare of what it was.
+using SideSteps = std::array<std::array<double, position::kStepSegments>, 4>;
+bool straighter(const SideSteps& before, const SideSteps& after) {
+  double was = 0, is = 0;
+  int sides = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double b = stepScatter(before[k]), a = stepScatter(after[k]);
+    if (!std::isfinite(b) || !std::isfinite(a)) continue;
+    was += b;
+    is += a;
+    ++sides;
+  }
+  return sides >= 1 && is <= kStraighterShare * was;
+}
+
+}  // namespace
+
+// A face turned against its box by a degree or more: the edges it was measured on are not
+// its sides over their whole length (a neighbour's straight edge, the flank of a wedge of
+// gap), and the caliper's sharpest angle followed them. Its steps give the turn; turned by
+// it (again, up to kStepTurnPasses times, while they still show kMinStepTurnDeg), the face is
+// measured again at that angle. The new measurement replaces the first when both axes are
+// pairs of the model's size with edges along every side, its steps agree with its sides, and
+// they lie straighter along them than before.
+void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
+                                  Worker& w, position::CaliperResult& sides) const {
+  if (!dots_.valid()) return;
+  double turn = stepTurnDeg(sides, w.steps);
+  if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return;
+  const StepParts before = w.steps;
+  position::CaliperParams near = cp;
+  near.rangePx = kNearStepPx;
+  position::CaliperResult t = sides;
+  for (int pass = 0; pass < kStepTurnPasses; ++pass) {
+    contour::Pose2 at = t.pose;
+    at.angleDeg += turn;
+    t = position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, near, w.caliper);
+    if (!t.measured[0] || !t.measured[1] || *std::min_element(t.support.begin(), t.support.end()) < kMinSideSupport)
+      return;
+    if (!agreesWithSteps(cand, cp, w, t)) return;
+    turn = stepTurnDeg(t, w.steps);
+    if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
+  }
+  if (straighter(before, w.steps)) sides = t;
 }
 
 // Support of a straight line segment in the dilated code image: the best fraction of its

@@ -75,6 +75,7 @@ class PositionStage {
   Expected<void> prepareGray(const cv::Mat& gray);
   void prepareView(const std::vector<const Candidate*>& group);
   // Scratch of one positioning thread.
+  using StepParts = std::array<std::array<double, position::kStepSegments>, 4>;
   struct Worker {
     std::vector<contour::ContourPoint> fineTmpl, coarseTmpl;
     std::vector<contour::PlacedPoint> placed;
@@ -82,6 +83,7 @@ class PositionStage {
     position::CaliperScratch caliper;
     std::vector<cv::Point> angleAt;
     cv::Mat map;  // grows in place
+    StepParts steps;  // per side, the steps' parts agreesWithSteps saw
   };
   class GroupLoop;
   void positionGroup();
@@ -95,8 +97,11 @@ class PositionStage {
   bool eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                       position::CaliperResult& sides, bool isolated) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
-  double sideStep(const Candidate& cand, const position::CaliperResult& r, int k,
-                  const position::StepParams& sp) const;
+  double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
+                  std::array<double, position::kStepSegments>* parts = nullptr) const;
+  double stepTurnDeg(const position::CaliperResult& r, const StepParts& parts) const;
+  void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+                     position::CaliperResult& sides) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
                 const position::CaliperParams& cp) const;
   double deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const;

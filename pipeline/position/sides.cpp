@@ -288,6 +288,11 @@ void CaliperScratch::reserve(const CaliperParams& params) {
     }
 }
 
+CaliperResult measureAtAngle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
+                             const CaliperParams& p, CaliperScratch& sc) {
+  return measureOnce(gx, gy, pose, w, h, p, sc.profile, sc.hits, sc.peaks);
+}
+
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& p, CaliperScratch& sc) {
   std::vector<double>&profile = sc.profile, &hits = sc.hits;

@@ -91,4 +91,10 @@ double sideSupport(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& p
 CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                                const CaliperParams& params, CaliperScratch& scratch);
 
+// Measures the rectangle at the angle of `pose` only, without turning it: per axis the
+// innermost pair of peaks whose distance matches the nominal size, as measureRectangle's
+// first measurement. For an angle known from elsewhere (the steps of the random-dot pair).
+CaliperResult measureAtAngle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
+                             const CaliperParams& params, CaliperScratch& scratch);
+
 }  // namespace pv::position

@@ -119,6 +119,13 @@ TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
   EXPECT_EQ(scenesSucceeding(5151, {787, 949}), 2);
 }
 
+// Faces 1.3-2.8 degrees off their box's angle, on a neighbour's straight edge or the flank of
+// a wedge of gap: their steps drift along the sides. Turned by the steps' turn and measured
+// again at that angle, they lie on their boxes.
+TEST(PositionOnSimulatedCell, AFaceTurnedAgainstItsBoxIsTurnedByItsSteps) {
+  EXPECT_GE(scenesSucceeding(2026, {21}) + scenesSucceeding(4242, {291, 301}) + scenesSucceeding(9001, {689}), 3);  // of 4
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed

@@ -119,6 +119,32 @@ TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
   }
 }
 
+TEST(Caliper, MeasuredAtAGivenAngleTheFaceIsNotTurned) {
+  // The face of RotatedFace..., measured at its own angle and half a degree off it: the sides
+  // are paired at that angle, the centre stays within a few tenths of a pixel.
+  const double w = 180.4, h = 120.6, a = 30.0;
+  cv::Mat img(360, 420, CV_8U, cv::Scalar(60));
+  const cv::RotatedRect rect({210.0f, 180.0f}, {static_cast<float>(w), static_cast<float>(h)}, static_cast<float>(a));
+  cv::Point2f c[4];
+  rect.points(c);
+  cv::Mat big(img.rows * 8, img.cols * 8, CV_8U, cv::Scalar(60));
+  std::vector<cv::Point> poly;
+  for (const auto& q : c) poly.emplace_back(cvRound((q.x + 0.5) * 8 - 0.5), cvRound((q.y + 0.5) * 8 - 0.5));
+  cv::fillConvexPoly(big, poly, cv::Scalar(150));
+  cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
+  cv::Mat gx, gy;
+  gradients(img, gx, gy);
+  CaliperParams p;
+  CaliperScratch sc;
+  for (double off : {0.0, 0.5, -0.5}) {
+    const CaliperResult r = measureAtAngle(gx, gy, {212.5, 177.5, a + off}, w, h, p, sc);
+    EXPECT_TRUE(r.measured[0] && r.measured[1]) << off;
+    EXPECT_EQ(r.pose.angleDeg, a + off);
+    EXPECT_NEAR(r.pose.x, 210.0, 0.3) << off;
+    EXPECT_NEAR(r.pose.y, 180.0, 0.3) << off;
+  }
+}
+
 TEST(Caliper, PartOfABiggerFaceHasASideWithoutSupport) {
   const Scene s;  // 200 px wide face; the hypothesis is its left 120 px
   cv::Mat gx, gy;
