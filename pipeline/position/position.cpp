@@ -583,6 +583,19 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
     const int a = axis, b = axis + 2;
     if (!step[a] && !step[b]) continue;
     double pa = step[a] ? sideStep(cand, r, a, stepParams_) : 0, pb = step[b] ? sideStep(cand, r, b, stepParams_) : 0;
+    if (step[a] != step[b] && !std::isfinite(step[a] ? pa : pb)) {
+      // No step near the side without an edge, and beyond the other side, the face's rim lies
+      // off its plane: the face reaches beyond its box there (on an edge of the surface
+      // below, such as a pallet board's). Moved across onto that side's step deeper inside,
+      // it is measured from there, with that side on its step.
+      const int other = step[a] ? b : a;
+      const double deep = deepStep(cand, r, other);
+      if (!std::isfinite(deep) || ++steps > kMaxStepSides) return false;
+      setAxis(r, axis, other == a ? deep : -deep, other == a ? -deep : deep);
+      step[other] = true;
+      pa = step[a] && other != a ? sideStep(cand, r, a, stepParams_) : 0;
+      pb = step[b] && other != b ? sideStep(cand, r, b, stepParams_) : 0;
+    }
     if (!std::isfinite(pa) || !std::isfinite(pb)) return false;
     if (step[a] != step[b]) {
       // The other side of the pair: its innermost edge that fits, or its step.

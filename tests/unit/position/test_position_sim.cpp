@@ -112,11 +112,14 @@ TEST(PositionOnSimulatedCell, ASideOfTheOtherPolarityKeepsItsEdgeWhenTheStepsMov
 }
 
 // Faces measured beyond their box's side by more than the steps' near search (10 px either
-// way; it was 8): in scene 787 a face 36 mm off, on a label's edge and the edge of the layer
-// below, whose rim inside that side lies off its plane: the step is found deeper inside and
-// the face moves onto it; in scene 949 a face 5 mm off whose step lay 7.5 px inside its side.
+// way; it was 8): in scene 787 of seed 5151 a face 36 mm off, on a label's edge and the edge
+// of the layer below, whose rim inside that side lies off its plane: the step is found deeper
+// inside and the face moves onto it; in scene 949 a face 5 mm off whose step lay 7.5 px
+// inside its side. In scene 749 of seed 9001 a face against a pallet's boards on one side,
+// with no edge on the other: the similarity put it more than 12 px across, on a board's edge;
+// the step of that side, deeper inside, moves it back.
 TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
-  EXPECT_EQ(scenesSucceeding(5151, {787, 949}), 2);
+  EXPECT_EQ(scenesSucceeding(5151, {787, 949}) + scenesSucceeding(9001, {749}), 3);
 }
 
 // Faces 1.3-2.8 degrees off their box's angle, on a neighbour's straight edge or the flank of
