@@ -39,6 +39,7 @@ constexpr double kIsolatedInside = 0.9;
 // (pallet boards, a floor marking): its similarity may be this low, and its sides are
 // measured with either polarity when some have no support.
 constexpr double kIsolatedScore = 0.5;
+constexpr double kReversedSideScore = 0.45;  // S of a face with a side of the other polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
                                         // of its centre (its own sides are further out) ...
@@ -377,7 +378,22 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // True/false is decided at the coarse level, where area averaging has halved the noise.
   const double score = best / static_cast<double>(w.coarseTmpl.size());
   const bool isolated = isolatedInRange(cand);
-  if (score < (isolated ? std::min(params_.minScore, kIsolatedScore) : params_.minScore)) return false;
+  const double minScore = isolated ? std::min(params_.minScore, kIsolatedScore) : params_.minScore;
+  // A face beside something brighter than itself (a bright strip in a gap, light wrapping):
+  // at half resolution the narrow dark line between them blurs away, and that side shows an
+  // edge of the other polarity; a long side takes a third of S. Counted with either polarity,
+  // S must reach the threshold then; the sides at full resolution and the steps decide, and
+  // a side without an edge is not taken for a step on such a face (stepsDown).
+  bool reversedSide = false;
+  if (score < minScore) {
+    if (rule_.ignorePolarity || score < kReversedSideScore) return false;
+    contour::placeTemplate(w.coarseTmpl, bestAngle, 1.0, w.placed);
+    const contour::MatchRule either{rule_.codeTolerance, true};
+    if (contour::similarityRef(cdilated_, either, w.placed, bestAt.x, bestAt.y) <
+        minScore * static_cast<double>(w.coarseTmpl.size()))
+      return false;
+    reversedSide = true;
+  }
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
@@ -416,7 +432,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
-      !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides))
+      !eitherPolarity(pose, m, cp, w, sides, isolated) && (reversedSide || !stepsDown(cand, cp, w, sides)))
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;

@@ -129,6 +129,17 @@ TEST(PositionOnSimulatedCell, AFaceTurnedAgainstItsBoxIsTurnedByItsSteps) {
   EXPECT_GE(scenesSucceeding(2026, {21}) + scenesSucceeding(4242, {291, 301}) + scenesSucceeding(9001, {689}), 3);  // of 4
 }
 
+// A face beside something brighter than itself (a bright strip in the gap, light wrapping):
+// at half resolution the narrow dark line between them blurs away and the side shows the
+// other polarity, so S of the face's own polarity stays at 0.5-0.6 although every side has
+// its edge at full resolution. Counted with either polarity S reaches the threshold, and the
+// sides and steps decide. Scene 183 of seed 303 held a false face that a lower threshold
+// alone let through; it stays out.
+TEST(PositionOnSimulatedCell, AFaceWithASideOfTheOtherPolarityAtHalfResolutionIsMeasured) {
+  EXPECT_GE(scenesSucceeding(9001, {805}) + scenesSucceeding(5151, {115, 700, 937}), 3);  // of 4
+  EXPECT_EQ(scenesSucceeding(303, {183}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
