@@ -41,6 +41,8 @@ constexpr double kIsolatedInside = 0.9;
 constexpr double kIsolatedScore = 0.5;
 constexpr double kReversedSideScore = 0.45;  // S of a face with a side of the other polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
+constexpr double kSeamEndFrom = 0.02, kSeamEndTo = 0.12;  // a seam's ends (shares of its length) ...
+constexpr double kSeamEndSupport = 0.5;                  // ... have an edge along this share
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
                                         // of its centre (its own sides are further out) ...
 constexpr double kFlapBand = 0.25;      // ... and lines along its length this far from its
@@ -834,11 +836,11 @@ double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed, i
 }
 
 // Whether the face at `pose` (view pixels) lies across the seam of two boxes: a straight edge
-// of one polarity runs across its whole interior (a flank of the dark gap between them, or the
-// step between two boxes of different brightness). A box top has none across its length
-// (print and labels break off, and a row of print in line with a label's edge changes
-// polarity where one ends and the other begins), and along its length only the flap seam and
-// the sealing tape near its centre line. A face that is half of one box and half of its
+// of one polarity runs across its whole interior, on to its sides (a flank of the dark gap
+// between them, or the step between two boxes of different brightness). A box top has none
+// across its length (print and labels break off; a row of print in line with a label's edge
+// changes polarity where one ends and the other begins, or stops short of the sides), and
+// along its length only the flap seam and the sealing tape near its centre line. A face that is half of one box and half of its
 // neighbour, or one made of parts of three smaller boxes, has the gap between them inside it.
 bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
   const ModelConfig& m = models_[model];
@@ -846,8 +848,16 @@ bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
   const double ang = deg2rad(pose.angleDeg), c = std::cos(ang), s = std::sin(ang);
   auto toView = [&](double x, double y) { return cv::Point2d(pose.x + x * c - y * s, pose.y + x * s + y * c); };
   const double step = 2 * kSeamShiftPx;  // lineSupport looks kSeamShiftPx either way
+  // Along the whole line and up to both of the face's sides: the gap or step between two boxes
+  // runs on to the face's sides; print and a label's edge in line with it stop short of them.
   auto seam = [&](cv::Point2d a, cv::Point2d b) {
-    return lineSupport(a, b, kCrossSupport, 1) >= kCrossSupport || lineSupport(a, b, kCrossSupport, -1) >= kCrossSupport;
+    const cv::Point2d d = b - a;
+    for (int polarity : {1, -1})
+      if (lineSupport(a, b, kCrossSupport, polarity) >= kCrossSupport &&
+          lineSupport(a + kSeamEndFrom * d, a + kSeamEndTo * d, kSeamEndSupport, polarity) >= kSeamEndSupport &&
+          lineSupport(b - kSeamEndTo * d, b - kSeamEndFrom * d, kSeamEndSupport, polarity) >= kSeamEndSupport)
+        return true;
+    return false;
   };
   for (double x = -kCrossReach * L; x <= kCrossReach * L; x += step)
     if (seam(toView(x, -W / 2), toView(x, W / 2))) return true;

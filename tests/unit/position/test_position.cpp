@@ -18,6 +18,7 @@ struct Face {
   double l = 0, w = 0;         // size when not the render's
   bool flap = false;           // the flap seam: a dark line 3 mm wide along the length, on the centre line
   bool printRow = false;       // a white label and a row of dark print, their edges in line
+  bool printInLine = false;    // ... their edges in line with one polarity, 35 mm short of the sides
 };
 
 // A distorted camera 2.6 m above the floor, tilted by 4 degrees, looking down.
@@ -83,6 +84,8 @@ cv::Mat render(const StereoCalibration& calib, const std::vector<Face>& faces, d
         if (f.label && u > -60 && u < 60 && v > -40 && v < 20) value = 110;
         if (f.printRow && u > -172 && u < 0 && v > -100 && v < -60) value = 235;
         if (f.printRow && u >= 0 && u < 172 && v > -100 && v < -88) value = 90;
+        if (f.printInLine && u > -165 && u < -10 && v > -125 && v < -100) value = 235;
+        if (f.printInLine && u >= -10 && u < 165 && v >= -100 && v < -88) value = 90;
       }
     }
     const int idx = static_cast<int>(k) / (ss * ss);
@@ -203,6 +206,23 @@ TEST(Position, ALabelInLineWithPrintIsNoSeam) {
   const StereoCalibration calib = makeCalibration();
   Face face{-12.5, 20.2, 0.8, 344};
   face.printRow = true;
+  const cv::Mat gray = render(calib, {face}, 400, 300);
+  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
+  ASSERT_TRUE(stage);
+  std::vector<Detection> out;
+  ASSERT_TRUE(stage->position(gray, {Candidate{0, -8, 16, 344, 2}}, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, -12.5, 0.6);
+  EXPECT_NEAR(out[0].y, 20.2, 0.6);
+}
+
+// A white label and a row of dark print beside it, the label's lower edge in line with the
+// print's upper edge: one polarity all along the face's length, but it stops 35 mm short of
+// both sides. The gap or step between two boxes runs on to the sides; the face is found.
+TEST(Position, PrintInLineWithALabelThatStopsShortOfTheSidesIsNoSeam) {
+  const StereoCalibration calib = makeCalibration();
+  Face face{-12.5, 20.2, 0.8, 344};
+  face.printInLine = true;
   const cv::Mat gray = render(calib, {face}, 400, 300);
   auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
   ASSERT_TRUE(stage);

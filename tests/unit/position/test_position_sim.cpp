@@ -140,6 +140,15 @@ TEST(PositionOnSimulatedCell, AFaceWithASideOfTheOtherPolarityAtHalfResolutionIs
   EXPECT_EQ(scenesSucceeding(303, {183}), 1);
 }
 
+// A label's edge in line with a row of print of the same polarity, across the whole inner
+// part of the face: the seam check took it for the gap between two boxes. It stops short of
+// the face's sides; a seam runs on to them.
+TEST(PositionOnSimulatedCell, PrintInLineWithALabelIsNoSeam) {
+  EXPECT_GE(scenesSucceeding(4242, {91}) + scenesSucceeding(303, {185}) + scenesSucceeding(9001, {881}) +
+                scenesSucceeding(5151, {9, 411}),
+            4);  // of 5
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
