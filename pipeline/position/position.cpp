@@ -39,7 +39,8 @@ constexpr double kIsolatedInside = 0.9;
 // (pallet boards, a floor marking): its similarity may be this low, and its sides are
 // measured with either polarity when some have no support.
 constexpr double kIsolatedScore = 0.5;
-constexpr double kReversedSideScore = 0.45;  // S of a face with a side of the other polarity
+constexpr double kReversedSideScore = 0.45;    // S of a face with a side of the other polarity ...
+constexpr double kReversedEitherScore = 0.7;   // ... and its S counted with either polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kSeamEndFrom = 0.02, kSeamEndTo = 0.12;  // a seam's ends (shares of its length) ...
 constexpr double kSeamEndSupport = 0.5;                  // ... have an edge along this share
@@ -384,15 +385,16 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // A face beside something brighter than itself (a bright strip in a gap, light wrapping):
   // at half resolution the narrow dark line between them blurs away, and that side shows an
   // edge of the other polarity; a long side takes a third of S. Counted with either polarity,
-  // S must reach the threshold then; the sides at full resolution and the steps decide, and
-  // a side without an edge is not taken for a step on such a face (stepsDown).
+  // S must reach kReversedEitherScore then (noise and print raise S of either polarity on any
+  // candidate); the sides at full resolution and the steps decide, and a side without an edge
+  // is not taken for a step on such a face (stepsDown).
   bool reversedSide = false;
   if (score < minScore) {
     if (rule_.ignorePolarity || score < kReversedSideScore) return false;
     contour::placeTemplate(w.coarseTmpl, bestAngle, 1.0, w.placed);
     const contour::MatchRule either{rule_.codeTolerance, true};
     if (contour::similarityRef(cdilated_, either, w.placed, bestAt.x, bestAt.y) <
-        minScore * static_cast<double>(w.coarseTmpl.size()))
+        kReversedEitherScore * static_cast<double>(w.coarseTmpl.size()))
       return false;
     reversedSide = true;
   }
