@@ -842,8 +842,9 @@ double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed, i
 // between them, or the step between two boxes of different brightness). A box top has none
 // across its length (print and labels break off; a row of print in line with a label's edge
 // changes polarity where one ends and the other begins, or stops short of the sides), and
-// along its length only the flap seam and the sealing tape near its centre line. A face that is half of one box and half of its
-// neighbour, or one made of parts of three smaller boxes, has the gap between them inside it.
+// along its length only the flap seam and the sealing tape near its centre line. A face that
+// is half of one box and half of its neighbour, or one made of parts of three smaller boxes,
+// has the gap between them inside it.
 bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
   const ModelConfig& m = models_[model];
   const double L = m.sizeMm[0] / top_.pxMm, W = m.sizeMm[1] / top_.pxMm;

@@ -199,13 +199,10 @@ TEST(Position, AFaceBesideABrighterMarkingIsFound) {
   EXPECT_LT(angleDiffDeg(out[0].rz, 1.2, 180), 0.2);
 }
 
-// A white label and a row of print beside it, their upper edges on one line across the
-// face's length: an edge all along it, but one that changes polarity where the label ends. A
-// seam between two boxes keeps its polarity; the face is found.
-TEST(Position, ALabelInLineWithPrintIsNoSeam) {
+// The face at (-12.5, 20.2), turned 0.8 degrees, is found where it is from a candidate a few
+// mm off.
+void expectFoundAlone(const Face& face) {
   const StereoCalibration calib = makeCalibration();
-  Face face{-12.5, 20.2, 0.8, 344};
-  face.printRow = true;
   const cv::Mat gray = render(calib, {face}, 400, 300);
   auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
   ASSERT_TRUE(stage);
@@ -216,21 +213,22 @@ TEST(Position, ALabelInLineWithPrintIsNoSeam) {
   EXPECT_NEAR(out[0].y, 20.2, 0.6);
 }
 
+// A white label and a row of print beside it, their upper edges on one line across the
+// face's length: an edge all along it, but one that changes polarity where the label ends. A
+// seam between two boxes keeps its polarity; the face is found.
+TEST(Position, ALabelInLineWithPrintIsNoSeam) {
+  Face face{-12.5, 20.2, 0.8, 344};
+  face.printRow = true;
+  expectFoundAlone(face);
+}
+
 // A white label and a row of dark print beside it, the label's lower edge in line with the
 // print's upper edge: one polarity all along the face's length, but it stops 35 mm short of
 // both sides. The gap or step between two boxes runs on to the sides; the face is found.
 TEST(Position, PrintInLineWithALabelThatStopsShortOfTheSidesIsNoSeam) {
-  const StereoCalibration calib = makeCalibration();
   Face face{-12.5, 20.2, 0.8, 344};
   face.printInLine = true;
-  const cv::Mat gray = render(calib, {face}, 400, 300);
-  auto stage = PositionStage::create(calib, {boxModel()}, PositionParams{});
-  ASSERT_TRUE(stage);
-  std::vector<Detection> out;
-  ASSERT_TRUE(stage->position(gray, {Candidate{0, -8, 16, 344, 2}}, out));
-  ASSERT_EQ(out.size(), 1u);
-  EXPECT_NEAR(out[0].x, -12.5, 0.6);
-  EXPECT_NEAR(out[0].y, 20.2, 0.6);
+  expectFoundAlone(face);
 }
 
 // Two boxes pressed together along their width, each with its flap seam: a face offset by

@@ -43,6 +43,20 @@ void gradients(const cv::Mat& img, cv::Mat& gx, cv::Mat& gy) {
   contour::computeEdgeCodes(img, 10.0f, true, gx, gy, codes);
 }
 
+// A w x h face of 150 on 60, centred at (210, 180) and turned by a degrees (8x supersampled).
+cv::Mat renderTurned(double w, double h, double a) {
+  cv::Mat img(360, 420, CV_8U, cv::Scalar(60));
+  const cv::RotatedRect rect({210.0f, 180.0f}, {static_cast<float>(w), static_cast<float>(h)}, static_cast<float>(a));
+  cv::Point2f c[4];
+  rect.points(c);
+  cv::Mat big(img.rows * 8, img.cols * 8, CV_8U, cv::Scalar(60));
+  std::vector<cv::Point> poly;
+  for (const auto& q : c) poly.emplace_back(cvRound((q.x + 0.5) * 8 - 0.5), cvRound((q.y + 0.5) * 8 - 0.5));
+  cv::fillConvexPoly(big, poly, cv::Scalar(150));
+  cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
+  return img;
+}
+
 TEST(Caliper, ProfilePeakLiesOnTheSubPixelEdge) {
   const Scene s;
   cv::Mat gx, gy;
@@ -88,17 +102,8 @@ TEST(Caliper, MeasuresTheFaceNotTheBrighterLineBesideIt) {
 TEST(Caliper, RotatedFaceIsMeasuredInItsOwnFrame) {
   // The face of ProfilePeak... turned by 30 degrees about its centre.
   const double w = 180.4, h = 120.6, a = 30.0;
-  cv::Mat img(360, 420, CV_8U, cv::Scalar(60));
-  const cv::RotatedRect rect({210.0f, 180.0f}, {static_cast<float>(w), static_cast<float>(h)}, static_cast<float>(a));
-  cv::Point2f c[4];
-  rect.points(c);
-  cv::Mat big(img.rows * 8, img.cols * 8, CV_8U, cv::Scalar(60));
-  std::vector<cv::Point> poly;
-  for (const auto& q : c) poly.emplace_back(cvRound((q.x + 0.5) * 8 - 0.5), cvRound((q.y + 0.5) * 8 - 0.5));
-  cv::fillConvexPoly(big, poly, cv::Scalar(150));
-  cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
   cv::Mat gx, gy;
-  gradients(img, gx, gy);
+  gradients(renderTurned(w, h, a), gx, gy);
   CaliperParams p;
   CaliperScratch sc;
   const CaliperResult r = measureRectangle(gx, gy, {212.0, 178.5, a}, w, h, p, sc);
@@ -123,17 +128,8 @@ TEST(Caliper, MeasuredAtAGivenAngleTheFaceIsNotTurned) {
   // The face of RotatedFace..., measured at its own angle and half a degree off it: the sides
   // are paired at that angle, the centre stays within a few tenths of a pixel.
   const double w = 180.4, h = 120.6, a = 30.0;
-  cv::Mat img(360, 420, CV_8U, cv::Scalar(60));
-  const cv::RotatedRect rect({210.0f, 180.0f}, {static_cast<float>(w), static_cast<float>(h)}, static_cast<float>(a));
-  cv::Point2f c[4];
-  rect.points(c);
-  cv::Mat big(img.rows * 8, img.cols * 8, CV_8U, cv::Scalar(60));
-  std::vector<cv::Point> poly;
-  for (const auto& q : c) poly.emplace_back(cvRound((q.x + 0.5) * 8 - 0.5), cvRound((q.y + 0.5) * 8 - 0.5));
-  cv::fillConvexPoly(big, poly, cv::Scalar(150));
-  cv::resize(big, img, img.size(), 0, 0, cv::INTER_AREA);
   cv::Mat gx, gy;
-  gradients(img, gx, gy);
+  gradients(renderTurned(w, h, a), gx, gy);
   CaliperParams p;
   CaliperScratch sc;
   for (double off : {0.0, 0.5, -0.5}) {
