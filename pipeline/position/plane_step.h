@@ -39,6 +39,9 @@ struct StepParams {
 
 constexpr int kStepSegments = 4;  // a side is judged in this many equal parts
 
+// Per side k of a face (0 = +x, 1 = +y, 2 = -x, 3 = -y), its parts' steps as sideSteps gives them.
+using FaceSteps = std::array<std::array<double, kStepSegments>, 4>;
+
 // Per part of side k of the w x h face at `pose` (pixels of `view`, whose plane is view.z; the
 // face lies at height z), the outward offset of the step from the side's line in view
 // pixels: the first offset, going outward, where the correlation falls below offPlane within

@@ -684,7 +684,7 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
 // (at least 3 parts, within kStepLinePx; one part of four may be left out: a neighbour's
 // corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
 // must, within kStepTurnAgreeDeg of each other. NaN otherwise.
-double PositionStage::stepTurnDeg(const position::CaliperResult& r, const StepParts& parts) const {
+double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const {
   double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
   int sides = 0;
   for (int k = 0; k < 4; ++k) {
@@ -753,8 +753,7 @@ double stepScatter(const std::array<double, position::kStepSegments>& parts) {
 // Whether the steps of `after` lie straighter along their sides than those of `before`: over
 // the sides with at least 3 parts in both (at least one), the scatter adds up to at most
 // kStraighterShare of what it was.
-using SideSteps = std::array<std::array<double, position::kStepSegments>, 4>;
-bool straighter(const SideSteps& before, const SideSteps& after) {
+bool straighter(const position::FaceSteps& before, const position::FaceSteps& after) {
   double was = 0, is = 0;
   int sides = 0;
   for (int k = 0; k < 4; ++k) {
@@ -781,7 +780,7 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
   if (!dots_.valid()) return;
   double turn = stepTurnDeg(sides, w.steps);
   if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return;
-  const StepParts before = w.steps;
+  const position::FaceSteps before = w.steps;
   position::CaliperParams near = cp;
   near.rangePx = kNearStepPx;
   position::CaliperResult t = sides;

@@ -75,7 +75,6 @@ class PositionStage {
   Expected<void> prepareGray(const cv::Mat& gray);
   void prepareView(const std::vector<const Candidate*>& group);
   // Scratch of one positioning thread.
-  using StepParts = std::array<std::array<double, position::kStepSegments>, 4>;
   struct Worker {
     std::vector<contour::ContourPoint> fineTmpl, coarseTmpl;
     std::vector<contour::PlacedPoint> placed;
@@ -83,7 +82,7 @@ class PositionStage {
     position::CaliperScratch caliper;
     std::vector<cv::Point> angleAt;
     cv::Mat map;  // grows in place
-    StepParts steps;  // per side, the steps' parts agreesWithSteps saw
+    position::FaceSteps steps;  // per side, the steps' parts agreesWithSteps saw
   };
   class GroupLoop;
   void positionGroup();
@@ -99,7 +98,7 @@ class PositionStage {
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
                   std::array<double, position::kStepSegments>* parts = nullptr) const;
-  double stepTurnDeg(const position::CaliperResult& r, const StepParts& parts) const;
+  double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const;
   void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                      position::CaliperResult& sides) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
