@@ -441,6 +441,12 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
   turnWithSteps(cand, m, cp, w, sides);
+  // The caliper's angle checked by measurements anew around it (sides.h: remeasureTurned); the
+  // new face must agree with its steps.
+  if (position::CaliperResult t = sides;
+      position::remeasureTurned(gx_, gy_, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper, t) &&
+      agreesWithSteps(cand, cp, w, t))
+    sides = t;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
   // beside a weak side pull it again. Otherwise the fit refines what S found.
@@ -743,7 +749,8 @@ double stepScatter(const std::array<double, position::kStepSegments>& parts) {
   for (double s : parts)
     if (std::isfinite(s)) v[n++] = s;
   if (n < 3) return std::numeric_limits<double>::quiet_NaN();
-  std::sort(v, v + n);
+  for (int i = 1; i < n; ++i)  // at most kStepSegments values
+    for (int j = i; j > 0 && v[j] < v[j - 1]; --j) std::swap(v[j], v[j - 1]);
   const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
   double sum = 0;
   for (int i = 0; i < n; ++i) sum += std::abs(v[i] - median);

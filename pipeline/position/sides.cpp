@@ -274,6 +274,11 @@ double sideRotationDeg(const cv::Mat& gx, const cv::Mat& gy, const CaliperResult
 constexpr double kMinRotationDeg = 0.02;
 constexpr double kNearRangePx = 8;
 constexpr int kTurnPasses = 2;
+constexpr double kRescanStepDeg = 0.5;  // trial angles of remeasureTurned ...
+constexpr int kRescanSteps = 10;        // ... this many steps either way
+constexpr double kRescanBelowSupport = 0.9;  // faces whose weakest side has less support are checked
+constexpr double kRescanGain = 1.2;     // how much sharper the face must be measured there
+constexpr double kRescanRangePx = 6, kRescanSampleStepPx = 1, kRescanSpacingPx = 4;  // the scan's sampling
 
 }  // namespace
 
@@ -349,6 +354,62 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
     }
   }
   return r;
+}
+
+bool remeasureTurned(const cv::Mat& gx, const cv::Mat& gy, double w, double h, const CaliperParams& p,
+                     CaliperScratch& sc, CaliperResult& r) {
+  const int axes = r.measured[0] + r.measured[1];
+  const double weakest = *std::min_element(r.support.begin(), r.support.end());
+  if (axes == 0 || weakest >= kRescanBelowSupport) return false;
+  CaliperParams near = p;
+  near.rangePx = std::min(p.rangePx, kNearRangePx);
+  // The scan samples coarser: it only has to tell the sharpest angle.
+  CaliperParams scan = near;
+  scan.rangePx = std::min(p.rangePx, kRescanRangePx);
+  scan.stepPx = std::max(p.stepPx, kRescanSampleStepPx);
+  scan.spacingPx = std::max(p.spacingPx, kRescanSpacingPx);
+  const contour::Pose2 from = r.pose;
+  // The measurement at `turn` from r's angle, and its sharpness; -1 with fewer axes measured.
+  auto trial = [&](double turn, const CaliperParams& q, CaliperResult& t) {
+    contour::Pose2 at = from;
+    at.angleDeg += turn;
+    t = measureOnce(gx, gy, at, w, h, q, sc.profile, sc.hits, sc.again);
+    return t.measured[0] + t.measured[1] < axes ? -1.0 : sharpness(gx, gy, t, t.pose.angleDeg, q, true);
+  };
+  const double now = sharpness(gx, gy, r, r.pose.angleDeg, scan, true);
+  double best = now * kRescanGain, bestTurn = 0;
+  CaliperResult t;
+  for (int k = -kRescanSteps; k <= kRescanSteps; ++k) {
+    if (k == 0) continue;
+    const double v = trial(k * kRescanStepDeg, scan, t);
+    if (v > best) {
+      best = v;
+      bestTurn = k * kRescanStepDeg;
+    }
+  }
+  if (bestTurn == 0) return false;
+  double turn = bestTurn;
+  for (const double d : {-kRescanStepDeg / 2, kRescanStepDeg / 2}) {
+    const double v = trial(bestTurn + d, scan, t);
+    if (v > best) {
+      best = v;
+      turn = bestTurn + d;
+    }
+  }
+  // Turned onto a neighbour's edges or print, part of a side loses its edge: the new face must
+  // have no side with less support than the weakest of r.
+  auto holds = [&](const CaliperResult& c) { return *std::min_element(c.support.begin(), c.support.end()) >= weakest; };
+  if (trial(turn, near, t) < 0 || !holds(t)) return false;
+  r = t;
+  std::swap(sc.peaks, sc.again);
+  // Close to the edges now: the two halves of each side give the last tenths of a degree.
+  const double fine = sideRotationDeg(gx, gy, r, p);
+  if (std::abs(fine) >= kMinRotationDeg && std::abs(fine) < kRescanStepDeg && trial(turn + fine, near, t) >= 0 &&
+      holds(t)) {
+    r = t;
+    std::swap(sc.peaks, sc.again);
+  }
+  return true;
 }
 
 }  // namespace pv::position

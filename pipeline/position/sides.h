@@ -97,4 +97,19 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
 CaliperResult measureAtAngle(const cv::Mat& gx, const cv::Mat& gy, const contour::Pose2& pose, double w, double h,
                              const CaliperParams& params, CaliperScratch& scratch);
 
+// The angle of a face measured anew at each trial angle. measureRectangle turns the face
+// around the centre it measured, at the size it measured; beside a box turned against its
+// neighbours the sides may have paired on the neighbours' straight edges or a gap's line a
+// few pixels outside the face, where the wedge of gap opens, and the face's own edges lean
+// across those lines out of reach of the turn. Such a face has a side partly without edge:
+// only when r's weakest side has support below 0.9 is it measured anew, at trial angles of
+// 0.5 degrees up to +-5 degrees from its angle (coarser sampling; then the quarter steps
+// beside the best), each trial pairing the edges that fit at its angle. When the sharpest
+// trial (the sharpness of measureRectangle, counting edges on or inside the sides) has as
+// many axes measured as r, is sharper than r by 20 %, and measured at full sampling has no
+// side with less support than r's weakest, r becomes it, turned by the tilt of its sides'
+// halves. Returns whether r changed (scratch.peaks: then the peaks of the new measurement).
+bool remeasureTurned(const cv::Mat& gx, const cv::Mat& gy, double w, double h, const CaliperParams& params,
+                     CaliperScratch& scratch, CaliperResult& r);
+
 }  // namespace pv::position

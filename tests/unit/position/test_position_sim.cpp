@@ -149,6 +149,22 @@ TEST(PositionOnSimulatedCell, PrintInLineWithALabelIsNoSeam) {
             4);  // of 5
 }
 
+// Faces 1.8-5.5 degrees off their box's angle, their sides paired on a neighbour's straight
+// edge or the line of a gap, with a side partly without edge: the caliper's turn around the
+// centre measured there did not reach the face's own edges. Measured anew at trial angles
+// (sides.h: remeasureTurned), they lie on their boxes.
+TEST(PositionOnSimulatedCell, AFaceOffItsAngleIsMeasuredAnewAtTrialAngles) {
+  EXPECT_GE(scenesSucceeding(9001, {651}) + scenesSucceeding(7373, {118, 347, 706}), 3);  // of 4
+}
+
+// Faces that a measurement anew at every face would turn 1.3-2.5 degrees off, sharper there on
+// print or a neighbour's edge but with a side losing its edge: only a face with a side partly
+// without edge is measured anew, and the new face keeps the support of its weakest side.
+TEST(PositionOnSimulatedCell, AFaceMeasuredAnewKeepsTheSupportOfItsSides) {
+  EXPECT_GE(scenesSucceeding(4242, {74, 121, 189, 324}) + scenesSucceeding(6262, {507}) + scenesSucceeding(7373, {394}),
+            5);  // of 6
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed

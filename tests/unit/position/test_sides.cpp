@@ -174,5 +174,76 @@ TEST(Caliper, EdgeOfThePolarityNotExpectedIsIgnored) {
   EXPECT_NEAR(peaks.offsets[0], 0.0, 0.15);
 }
 
+// A w x h face of 150 centred at (210, 180), turned by a degrees, between two neighbours of 150
+// whose straight dark gap lines (3 px of 40, at angle 0) touch its corners; in the wedges of
+// gap between them the layer below shows through, at 110. The lines' inner flanks have the
+// polarity of the face's own edges (8x supersampled).
+cv::Mat renderInWedges(double w, double h, double a) {
+  const int ss = 8;
+  const cv::Size size(420, 360);
+  cv::Mat big(size.height * ss, size.width * ss, CV_8U, cv::Scalar(150));
+  auto toBig = [&](double x, double y) { return cv::Point(cvRound((x + 0.5) * ss - 0.5), cvRound((y + 0.5) * ss - 0.5)); };
+  const cv::RotatedRect rect({210.0f, 180.0f}, {static_cast<float>(w), static_cast<float>(h)}, static_cast<float>(a));
+  const cv::Rect2f box = rect.boundingRect2f();
+  cv::rectangle(big, toBig(box.x - 20, box.y), toBig(box.x + box.width + 20, box.y + box.height), cv::Scalar(110), cv::FILLED);
+  cv::rectangle(big, toBig(box.x - 20, box.y - 3), toBig(box.x + box.width + 20, box.y), cv::Scalar(40), cv::FILLED);
+  cv::rectangle(big, toBig(box.x - 20, box.y + box.height), toBig(box.x + box.width + 20, box.y + box.height + 3),
+                cv::Scalar(40), cv::FILLED);
+  cv::Point2f c[4];
+  rect.points(c);
+  std::vector<cv::Point> poly;
+  for (const auto& q : c) poly.push_back(toBig(q.x, q.y));
+  cv::fillConvexPoly(big, poly, cv::Scalar(150));
+  cv::Mat img;
+  cv::resize(big, img, size, 0, 0, cv::INTER_AREA);
+  return img;
+}
+
+// Predicted at the neighbours' angle, 4-4.5 degrees off the face's, the caliper's turn around
+// the centre it measured there may keep the sides on the gap lines (with noise, in about one
+// case of three); measured anew at trial angles, the face is found at its own.
+TEST(Caliper, AFaceTurnedBetweenStraightGapsIsMeasuredAnewAtItsAngle) {
+  const double w = 200.3, h = 130.6;
+  int stuck = 0;
+  for (double a : {4.0, 4.5, -4.0})
+    for (int seed = 1; seed <= 5; ++seed) {
+      cv::Mat img = renderInWedges(w, h, a), noisy;
+      cv::Mat noise(img.size(), CV_32F);
+      cv::RNG rng(seed);
+      rng.fill(noise, cv::RNG::NORMAL, 0, 8);
+      img.convertTo(noisy, CV_32F);
+      noisy += noise;
+      noisy.convertTo(img, CV_8U);
+      cv::Mat gx, gy;
+      gradients(img, gx, gy);
+      CaliperParams p;
+      CaliperScratch sc;
+      CaliperResult r = measureRectangle(gx, gy, {210.5, 180.5, 0.0}, w, h, p, sc);
+      const bool wasOff = std::abs(r.pose.angleDeg - a) > 1;
+      stuck += wasOff;
+      EXPECT_EQ(remeasureTurned(gx, gy, w, h, p, sc, r), wasOff) << a << " " << seed;
+      EXPECT_TRUE(r.measured[0] && r.measured[1]) << a << " " << seed;
+      EXPECT_NEAR(r.pose.angleDeg, a, 0.15) << a << " " << seed;
+      EXPECT_NEAR(r.pose.x, 210.0, 0.3) << a << " " << seed;
+      EXPECT_NEAR(r.pose.y, 180.0, 0.3) << a << " " << seed;
+      for (double v : r.support) EXPECT_GT(v, 0.9) << a << " " << seed;
+    }
+  EXPECT_GE(stuck, 3);  // the case the measurement anew is for occurs here
+}
+
+TEST(Caliper, AFaceOnItsEdgesIsNotMeasuredAnew) {
+  const double w = 180.4, h = 120.6, a = 30.0;
+  cv::Mat gx, gy;
+  gradients(renderTurned(w, h, a), gx, gy);
+  CaliperParams p;
+  CaliperScratch sc;
+  CaliperResult r = measureRectangle(gx, gy, {211.0, 179.0, a + 1}, w, h, p, sc);
+  const contour::Pose2 before = r.pose;
+  EXPECT_FALSE(remeasureTurned(gx, gy, w, h, p, sc, r));
+  EXPECT_EQ(r.pose.x, before.x);
+  EXPECT_EQ(r.pose.y, before.y);
+  EXPECT_EQ(r.pose.angleDeg, before.angleDeg);
+}
+
 }  // namespace
 }  // namespace pv::position
