@@ -157,9 +157,10 @@ TEST(PositionOnSimulatedCell, AFaceOffItsAngleIsMeasuredAnewAtTrialAngles) {
   EXPECT_GE(scenesSucceeding(9001, {651}) + scenesSucceeding(7373, {118, 347, 706}), 3);  // of 4
 }
 
-// Faces that a measurement anew at every face would turn 1.3-2.5 degrees off, sharper there on
-// print or a neighbour's edge but with a side losing its edge: only a face with a side partly
-// without edge is measured anew, and the new face keeps the support of its weakest side.
+// Faces that a measurement anew at every face, taken when 5 % sharper, would turn 1.3-2.5
+// degrees off, sharper there on print or a neighbour's edge but with a side losing its edge:
+// only a face with a side partly without edge is measured anew, the new face must be 20 %
+// sharper, and it keeps the support of its weakest side.
 TEST(PositionOnSimulatedCell, AFaceMeasuredAnewKeepsTheSupportOfItsSides) {
   EXPECT_GE(scenesSucceeding(4242, {74, 121, 189, 324}) + scenesSucceeding(6262, {507}) + scenesSucceeding(7373, {394}),
             5);  // of 6
