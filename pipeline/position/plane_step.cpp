@@ -50,7 +50,7 @@ template <class Ensure>
 double firstStep(const double* ncc, const bool* valid, int count, int n, const StepParams& p, Ensure&& ensure) {
   const int innerNeed = std::max(1, static_cast<int>(std::ceil(p.innerPx / p.stepPx)));
   const int outerNeed = std::max(1, static_cast<int>(std::ceil(p.outerPx / p.stepPx)));
-  const int transition = std::max(1, static_cast<int>(std::lround(1.0 / p.stepPx)));
+  const int transition = std::max(1, static_cast<int>(std::lround(p.fallPx / p.stepPx)));
   int run = 0, lastOn = -1000;
   for (int i = 0; i < count; ++i) {
     ensure(i);

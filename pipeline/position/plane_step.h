@@ -33,7 +33,8 @@ struct StepParams {
   double cornerShare = 0.1;  // share of the side left out at each end
   double onPlane = 0.8;      // correlation inside the step, over at least innerPx ...
   double innerPx = 2;
-  double offPlane = 0.5;     // ... falls below this at the step ...
+  double offPlane = 0.5;     // ... falls below this at the step, at most fallPx after the run ...
+  double fallPx = 1;
   double outerPx = 1;        // ... and stays below onPlane for this much further
 };
 
@@ -45,7 +46,7 @@ using FaceSteps = std::array<std::array<double, kStepSegments>, 4>;
 // Per part of side k of the w x h face at `pose` (pixels of `view`, whose plane is view.z; the
 // face lies at height z), the outward offset of the step from the side's line in view
 // pixels: the first offset, going outward, where the correlation falls below offPlane within
-// a pixel of a run of at least innerPx at onPlane or above (linear between the samples), and
+// fallPx of a run of at least innerPx at onPlane or above (linear between the samples), and
 // stays below onPlane for outerPx more. NaN for a part with no such step (its surface
 // continues at the face's height, or the part leaves the images). With `needed` > 0 it stops
 // once fewer than that many parts can have a step (the rest are NaN).

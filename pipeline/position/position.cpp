@@ -63,8 +63,11 @@ constexpr double kStepAgreePx = 1;
 constexpr double kStepOffPx = 2.5;
 constexpr double kNearStepPx = 10;
 // A side with no step near it whose rim inside (kNearStepPx in) lies off the face's plane
-// has its step deeper inside: searched up to kDeepStepPx further in.
+// has its step deeper inside: searched up to kDeepStepPx further in, where the correlation
+// may take up to kDeepFallPx to fall (a face that reaches over its box's side wall seen
+// beside it; 1 px elsewhere).
 constexpr double kDeepStepPx = 30;
+constexpr double kDeepFallPx = 1.5;
 // A face whose steps turn by kMinStepTurnDeg or more is measured again turned (turnWithSteps).
 constexpr double kStepLinePx = 0.6;
 constexpr double kStepTurnAgreeDeg = 1;
@@ -534,6 +537,7 @@ double PositionStage::deepStep(const Candidate& cand, const position::CaliperRes
   setAxis(in, k % 2, k < 2 ? -centre : 0, k < 2 ? 0 : -centre);
   position::StepParams deep = nearStepParams_;
   deep.rangePx = depth / 2;
+  deep.fallPx = kDeepFallPx;
   return sideStep(cand, in, k, deep) - centre;
 }
 

@@ -117,9 +117,11 @@ TEST(PositionOnSimulatedCell, ASideOfTheOtherPolarityKeepsItsEdgeWhenTheStepsMov
 // inside and the face moves onto it; in scene 949 a face 5 mm off whose step lay 7.5 px
 // inside its side. In scene 749 of seed 9001 a face against a pallet's boards on one side,
 // with no edge on the other: the similarity put it more than 12 px across, on a board's edge;
-// the step of that side, deeper inside, moves it back.
+// the step of that side, deeper inside, moves it back. In scene 480 of seed 8484 a box alone on
+// its layer, whose face was put 20 px off along its length over its side wall seen beside it:
+// the correlation at the step deeper inside falls over 1-2 px, and the deeper search takes that.
 TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
-  EXPECT_EQ(scenesSucceeding(5151, {787, 949}) + scenesSucceeding(9001, {749}), 3);
+  EXPECT_EQ(scenesSucceeding(5151, {787, 949}) + scenesSucceeding(9001, {749}) + scenesSucceeding(8484, {480}), 4);
 }
 
 // Faces 1.3-2.8 degrees off their box's angle, on a neighbour's straight edge or the flank of
