@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
@@ -97,9 +98,13 @@ bool isolatedInRange(const Candidate& c) { return c.score >= kIsolatedBoundary &
 // are short).
 
 template <class T, class Less>
+void insertionSort(T* first, T* last, Less less) {
+  for (T* i = first; i != last; ++i)
+    for (T* j = i; j != first && less(*j, *(j - 1)); --j) std::swap(*j, *(j - 1));
+}
+template <class T, class Less>
 void insertionSort(std::vector<T>& v, Less less) {
-  for (size_t i = 1; i < v.size(); ++i)
-    for (size_t j = i; j > 0 && less(v[j], v[j - 1]); --j) std::swap(v[j], v[j - 1]);
+  insertionSort(v.data(), v.data() + v.size(), less);
 }
 
 // Median gradient magnitude (sampled every 4th pixel of every 4th row; 1-level histogram).
@@ -507,8 +512,7 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
   int n = 0;
   for (double v : parts)
     if (std::isfinite(v)) sorted[n++] = v;
-  for (int i = 1; i < n; ++i)
-    for (int j = i; j > 0 && sorted[j] < sorted[j - 1]; --j) std::swap(sorted[j], sorted[j - 1]);
+  insertionSort(sorted, sorted + n, std::less<double>());
   const double median = n > 0 ? sorted[n / 2] : 0.0;
   double sum = 0;
   int agree = 0;
@@ -753,8 +757,7 @@ double stepScatter(const std::array<double, position::kStepSegments>& parts) {
   for (double s : parts)
     if (std::isfinite(s)) v[n++] = s;
   if (n < 3) return std::numeric_limits<double>::quiet_NaN();
-  for (int i = 1; i < n; ++i)  // at most kStepSegments values
-    for (int j = i; j > 0 && v[j] < v[j - 1]; --j) std::swap(v[j], v[j - 1]);
+  insertionSort(v, v + n, std::less<double>());  // at most kStepSegments values
   const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
   double sum = 0;
   for (int i = 0; i < n; ++i) sum += std::abs(v[i] - median);
