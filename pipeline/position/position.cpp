@@ -56,15 +56,17 @@ constexpr double kCaliperRangePx = 12;
 // The step down from the face's plane (pipeline/position/plane_step.h): a side's step is
 // where most of its parts (kStepSupport) find one, within kStepAgreePx of their median. Up to
 // kMaxStepSides sides without an edge may be measured on their steps; a side measured on an
-// edge whose step lies more than kStepOffPx off it (searched kNearStepPx either way) is not
+// edge whose step lies more than kStepOffPx off it (searched kNearStepPx either way, and the
+// on-plane run's length further in, so that a step just inside that reach is seen) is not
 // the face's side.
 constexpr int kMaxStepSides = 2;
 constexpr double kStepSupport = 0.75;
 constexpr double kStepAgreePx = 1;
 constexpr double kStepOffPx = 2.5;
 constexpr double kNearStepPx = 10;
-// A side with no step near it whose rim inside (kNearStepPx in) lies off the face's plane
-// has its step deeper inside: searched up to kDeepStepPx further in, where the correlation
+// A side with no step near it whose rim inside (kNearStepPx in) is not on the face's plane
+// (correlation below onPlane: on a step's own fall it may still lie above offPlane) has its
+// step deeper inside: searched up to kDeepStepPx further in, where the correlation
 // may take up to kDeepFallPx to fall (a face that reaches over its box's side wall seen
 // beside it; 1 px elsewhere).
 constexpr double kDeepStepPx = 30;
@@ -153,7 +155,7 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.models_ = models;
   s.params_ = params;
   s.stepParams_.rangePx = kCaliperRangePx;
-  s.nearStepParams_.rangePx = kNearStepPx;
+  s.nearStepParams_.rangePx = kNearStepPx + s.nearStepParams_.innerPx;
   s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
   position::CaliperParams cp;
   cp.rangePx = kCaliperRangePx;
@@ -525,15 +527,15 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
 }
 
 // The step of side k of `r` deeper inside than nearStepParams_ searches, when the side's rim
-// there lies off the face's plane in most parts (the face reaches beyond its box's side by
+// there is not on the face's plane in most parts (the face reaches beyond its box's side by
 // more than kNearStepPx); NaN otherwise. Flat lines (the projector's shadow, a saturated
 // label) say nothing.
 double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
   const auto inside =
       position::sideCorrelation(dots_, top_, cand.z, r.pose, r.width, r.height, k, -kNearStepPx, nearStepParams_);
-  const int offPlane = static_cast<int>(std::count_if(
-      inside.begin(), inside.end(), [&](double v) { return v < nearStepParams_.offPlane; }));  // false for NaN
-  if (offPlane < static_cast<int>(std::ceil(kStepSupport * position::kStepSegments))) return std::numeric_limits<double>::quiet_NaN();
+  const int notOnPlane = static_cast<int>(std::count_if(
+      inside.begin(), inside.end(), [&](double v) { return v < nearStepParams_.onPlane; }));  // false for NaN
+  if (notOnPlane < static_cast<int>(std::ceil(kStepSupport * position::kStepSegments))) return std::numeric_limits<double>::quiet_NaN();
   // Side k moved in to the middle of the deeper search, whose range reaches kNearStepPx in.
   const double depth = std::min(kDeepStepPx, 0.25 * (k % 2 == 0 ? r.width : r.height));
   const double centre = kNearStepPx + depth / 2;
@@ -618,8 +620,8 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
     if (!step[a] && !step[b]) continue;
     double pa = step[a] ? sideStep(cand, r, a, stepParams_) : 0, pb = step[b] ? sideStep(cand, r, b, stepParams_) : 0;
     if (step[a] != step[b] && !std::isfinite(step[a] ? pa : pb)) {
-      // No step near the side without an edge, and beyond the other side, the face's rim lies
-      // off its plane: the face reaches beyond its box there (on an edge of the surface
+      // No step near the side without an edge, and inside the other side, the face's rim is
+      // not on its plane: the face reaches beyond its box there (on an edge of the surface
       // below, such as a pallet board's). Moved across onto that side's step deeper inside,
       // it is measured from there, with that side on its step.
       const int other = step[a] ? b : a;

@@ -124,6 +124,27 @@ TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
   EXPECT_EQ(scenesSucceeding(5151, {787, 949}) + scenesSucceeding(9001, {749}) + scenesSucceeding(8484, {480}), 4);
 }
 
+// Faces beside a gap with the layer below showing through it bright, against a side of low
+// contrast: the caliper's pair of the model's size (1.4-1.9 % long) had that side on the far
+// flank of the gap, and the face lay 5-7 mm off along that axis (3131/198 is of a set
+// generated after the change). The side's step lay 9 px
+// inside it, where neither search saw it: the near one (10 px either way) finds a step only
+// after a run of 2 px on the plane inside the range, and the deeper one only where the rim
+// 10 px in lies off the plane. The near search reaches those 2 px further in, and the face
+// moves onto its steps.
+TEST(PositionOnSimulatedCell, AStepJustInsideTheNearSearchIsFound) {
+  EXPECT_EQ(scenesSucceeding(8484, {25}) + scenesSucceeding(6262, {561}) + scenesSucceeding(3131, {198}), 3);
+}
+
+// A box alone on the layer below's boxes of its brightness, whose face S put 18 mm off along
+// its length: one side 15 px inside the box, the other 11-12 px beyond it. The rim 10 px
+// inside that side correlated 0.7 in two of its four parts (the step's own fall, not the
+// face's plane): the deeper search now starts where the rim is not on the plane (below 0.8)
+// rather than off it (below 0.5), and the face moves onto its step.
+TEST(PositionOnSimulatedCell, ARimNotOnThePlaneStartsTheDeeperSearch) {
+  EXPECT_EQ(scenesSucceeding(1717, {886}), 1);
+}
+
 // Faces 1.3-2.8 degrees off their box's angle, on a neighbour's straight edge or the flank of
 // a wedge of gap: their steps drift along the sides. Turned by the steps' turn and measured
 // again at that angle, they lie on their boxes.
