@@ -32,15 +32,16 @@ constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
 constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
-// A candidate whose whole silhouette outline lies on the layer boundary in the range image is
-// a box standing alone on its layer: no neighbour's edge lies beside its sides.
-constexpr double kIsolatedBoundary = 0.95;
+// A candidate whose silhouette outline lies on the layer boundary in the range image almost
+// all round is a box standing alone on its layer: no neighbour's edge lies beside its sides
+// (a neighbour a gap away may take a little of the outline).
+constexpr double kIsolatedBoundary = 0.9;
 constexpr double kIsolatedInside = 0.9;
 // Such a face may stand on a background that is brighter than it along parts of its sides
 // (pallet boards, a floor marking): its similarity may be this low, and its sides are
 // measured with either polarity when some have no support.
 constexpr double kIsolatedScore = 0.5;
-constexpr double kReversedSideScore = 0.45;    // S of a face with a side of the other polarity ...
+constexpr double kReversedSideScore = 0.35;    // S of a face with a side of the other polarity ...
 constexpr double kReversedEitherScore = 0.7;   // ... and its S counted with either polarity
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kSeamEndFrom = 0.02, kSeamEndTo = 0.12;  // a seam's ends (shares of its length) ...
@@ -394,10 +395,11 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   const double minScore = isolated ? std::min(params_.minScore, kIsolatedScore) : params_.minScore;
   // A face beside something brighter than itself (a bright strip in a gap, light wrapping):
   // at half resolution the narrow dark line between them blurs away, and that side shows an
-  // edge of the other polarity; a long side takes a third of S. Counted with either polarity,
-  // S must reach kReversedEitherScore then (noise and print raise S of either polarity on any
-  // candidate); the sides at full resolution and the steps decide, and a side without an edge
-  // is not taken for a step on such a face (stepsDown).
+  // edge of the other polarity; a long side takes a third of S (on a pallet's boards, brighter
+  // than the face, most of the outline may). Counted with either polarity, S must reach
+  // kReversedEitherScore then (noise and print raise S of either polarity on any candidate);
+  // the sides at full resolution and the steps decide, and a side without an edge is not
+  // taken for a step on such a face (stepsDown).
   bool reversedSide = false;
   if (score < minScore) {
     if (rule_.ignorePolarity || score < kReversedSideScore) return false;

@@ -163,6 +163,20 @@ TEST(PositionOnSimulatedCell, AFaceWithASideOfTheOtherPolarityAtHalfResolutionIs
   EXPECT_EQ(scenesSucceeding(303, {183}), 1);
 }
 
+// A box on a pallet's boards, which are brighter than its face along most of its outline: S of
+// the face's own polarity 0.39, counted with either polarity 0.75. It goes on to the caliper
+// from S 0.35 (it was 0.45).
+TEST(PositionOnSimulatedCell, AFaceMostlyOfTheOtherPolarityIsMeasured) {
+  EXPECT_EQ(scenesSucceeding(9595, {274}), 1);
+}
+
+// A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
+// the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
+// layer, and its S of 0.58 is enough.
+TEST(PositionOnSimulatedCell, ABoxWithOneNeighbourAGapAwayCountsAsAlone) {
+  EXPECT_EQ(scenesSucceeding(8484, {979}), 1);
+}
+
 // A label's edge in line with a row of print of the same polarity, across the whole inner
 // part of the face: the seam check took it for the gap between two boxes. It stops short of
 // the face's sides; a seam runs on to them.
