@@ -57,9 +57,9 @@ constexpr double kCaliperRangePx = 12;
 // The step down from the face's plane (pipeline/position/plane_step.h): a side's step is
 // where most of its parts (kStepSupport) find one, within kStepAgreePx of their median. Up to
 // kMaxStepSides sides without an edge may be measured on their steps; a side measured on an
-// edge whose step lies more than kStepOffPx off it (searched kNearStepPx either way, and the
-// on-plane run's length further in, so that a step just inside that reach is seen) is not
-// the face's side.
+// edge whose step lies more than kStepOffPx off it (searched kNearStepPx and the on-plane
+// run's length either way, so that a step just inside kNearStepPx has its run in range) is
+// not the face's side.
 constexpr int kMaxStepSides = 2;
 constexpr double kStepSupport = 0.75;
 constexpr double kStepAgreePx = 1;

@@ -130,8 +130,8 @@ TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
 // generated after the change). The side's step lay 9 px
 // inside it, where neither search saw it: the near one (10 px either way) finds a step only
 // after a run of 2 px on the plane inside the range, and the deeper one only where the rim
-// 10 px in lies off the plane. The near search reaches those 2 px further in, and the face
-// moves onto its steps.
+// 10 px in lies off the plane. The near search reaches those 2 px further (either way), and
+// the face moves onto its steps.
 TEST(PositionOnSimulatedCell, AStepJustInsideTheNearSearchIsFound) {
   EXPECT_EQ(scenesSucceeding(8484, {25}) + scenesSucceeding(6262, {561}) + scenesSucceeding(3131, {198}), 3);
 }
