@@ -398,9 +398,8 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // edge of the other polarity; a long side takes a third of S (on a pallet's boards, brighter
   // than the face, most of the outline may). Counted with either polarity, S must reach
   // kReversedEitherScore then (noise and print raise S of either polarity on any candidate);
-  // the sides at full resolution and the steps decide, and a side without an edge is not
-  // taken for a step on such a face (stepsDown).
-  bool reversedSide = false;
+  // the sides at full resolution and the steps decide (on boards, a side without an edge of
+  // either polarity may be on its step, as on any face).
   if (score < minScore) {
     if (rule_.ignorePolarity || score < kReversedSideScore) return false;
     contour::placeTemplate(w.coarseTmpl, bestAngle, 1.0, w.placed);
@@ -408,7 +407,6 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     if (contour::similarityRef(cdilated_, either, w.placed, bestAt.x, bestAt.y) <
         kReversedEitherScore * static_cast<double>(w.coarseTmpl.size()))
       return false;
-    reversedSide = true;
   }
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
@@ -448,7 +446,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
-      !eitherPolarity(pose, m, cp, w, sides, isolated) && (reversedSide || !stepsDown(cand, cp, w, sides)))
+      !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides))
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;

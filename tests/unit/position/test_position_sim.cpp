@@ -170,6 +170,14 @@ TEST(PositionOnSimulatedCell, AFaceMostlyOfTheOtherPolarityIsMeasured) {
   EXPECT_EQ(scenesSucceeding(9595, {274}), 1);
 }
 
+// Two boxes on a pallet's boards, their S of their own polarity 0.43 and 0.56 and with either
+// polarity 0.74 and 0.72, and one or two sides with no edge of either polarity (boards and
+// board gaps of the face's brightness). Those sides are on their steps: a face that goes on
+// with a side of the other polarity may have sides on steps, as any face may.
+TEST(PositionOnSimulatedCell, AFaceWithASideOfTheOtherPolarityMayHaveASideOnItsStep) {
+  EXPECT_EQ(scenesSucceeding(1717, {167}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
