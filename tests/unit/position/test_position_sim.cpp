@@ -127,11 +127,10 @@ TEST(PositionOnSimulatedCell, AFaceBeyondItsBoxMovesOntoTheStepInside) {
 // Faces beside a gap with the layer below showing through it bright, against a side of low
 // contrast: the caliper's pair of the model's size (1.4-1.9 % long) had that side on the far
 // flank of the gap, and the face lay 5-7 mm off along that axis (3131/198 is of a set
-// generated after the change). The side's step lay 9 px
-// inside it, where neither search saw it: the near one (10 px either way) finds a step only
-// after a run of 2 px on the plane inside the range, and the deeper one only where the rim
-// 10 px in lies off the plane. The near search reaches those 2 px further (either way), and
-// the face moves onto its steps.
+// generated after the change). The side's step lay 9 px inside it, where neither search saw
+// it: the near one (10 px either way) finds a step only after a run of 2 px on the plane
+// inside the range, and the deeper one only where the rim 10 px in is not on the plane. The
+// near search reaches those 2 px further (either way), and the face moves onto its steps.
 TEST(PositionOnSimulatedCell, AStepJustInsideTheNearSearchIsFound) {
   EXPECT_EQ(scenesSucceeding(8484, {25}) + scenesSucceeding(6262, {561}) + scenesSucceeding(3131, {198}), 3);
 }
