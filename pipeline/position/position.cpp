@@ -69,9 +69,12 @@ constexpr double kNearStepPx = 10;
 // (correlation below onPlane: on a step's own fall it may still lie above offPlane) has its
 // step deeper inside: searched up to kDeepStepPx further in, where the correlation
 // may take up to kDeepFallPx to fall (a face that reaches over its box's side wall seen
-// beside it; 1 px elsewhere).
+// beside it; 1 px elsewhere), and where the parts may lie within kStepAgreePx of a straight
+// line instead of their median (a face that S put this far off may be turned against its box
+// by up to kStepDriftDeg: its steps drift along the side).
 constexpr double kDeepStepPx = 30;
 constexpr double kDeepFallPx = 1.5;
+constexpr double kStepDriftDeg = 6;
 // A face whose steps turn by kMinStepTurnDeg or more is measured again turned (turnWithSteps).
 constexpr double kStepLinePx = 0.6;
 constexpr double kStepTurnAgreeDeg = 1;
@@ -94,6 +97,39 @@ cv::Mat eightBit(const cv::Mat& m, cv::Mat& scaled) {
 double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.sizeMm[1]); }
 
 bool isolatedInRange(const Candidate& c) { return c.score >= kIsolatedBoundary && c.inside >= kIsolatedInside; }
+
+// The least-squares line through a side's parts' steps (offset against part index), leaving
+// part `out` out (-1: none): the slope in pixels per part, the line's offset at the side's
+// middle, the largest distance of a part from it and the parts' spread (the sum of their
+// squared distances from their mean index). n < 3: no line.
+struct PartsLine {
+  int n = 0;
+  double slope = 0, middle = 0, residual = 0, spread = 0;
+};
+PartsLine partsLine(const std::array<double, position::kStepSegments>& parts, int out = -1) {
+  PartsLine l;
+  double st = 0, ss = 0;
+  for (int i = 0; i < position::kStepSegments; ++i)
+    if (i != out && std::isfinite(parts[i])) {
+      ++l.n;
+      st += i;
+      ss += parts[i];
+    }
+  if (l.n < 3) return l;
+  const double tm = st / l.n, sm = ss / l.n;
+  double stt = 0, sts = 0;
+  for (int i = 0; i < position::kStepSegments; ++i)
+    if (i != out && std::isfinite(parts[i])) {
+      stt += (i - tm) * (i - tm);
+      sts += (i - tm) * (parts[i] - sm);
+    }
+  l.spread = stt;
+  l.slope = sts / stt;
+  l.middle = sm + l.slope * (0.5 * (position::kStepSegments - 1) - tm);
+  for (int i = 0; i < position::kStepSegments; ++i)
+    if (i != out && std::isfinite(parts[i])) l.residual = std::max(l.residual, std::abs(sm + l.slope * (i - tm) - parts[i]));
+  return l;
+}
 
 // ---- steady state without allocation: the top view's size follows the candidates, so its
 // Mats are views of buffers that only grow (common/grown_view.h); sorts that must be stable
@@ -466,7 +502,13 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
         std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
       pose = fit.pose;
   }
-  if (isSplit(cand.modelIndex, pose) || crossesSeam(cand.modelIndex, pose)) return false;
+  // A box alone on its layer has no neighbour of its height to share a seam with: on a face
+  // that lies on it (every side's rim inside on the face's plane in the random-dot pair), a
+  // line across it is print. One that reaches beyond its box has the box's edge inside it.
+  // Smaller boxes side by side may still make up its silhouette.
+  bool onItsBox = isolated && dots_.valid();
+  for (int k = 0; k < 4 && onItsBox; ++k) onItsBox = !rimOffPlane(cand, sides, k);
+  if (isSplit(cand.modelIndex, pose) || (!onItsBox && crossesSeam(cand.modelIndex, pose))) return false;
   toDetection(cand, pose, score, out);
   return true;
 }
@@ -502,11 +544,13 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
   return supported || !isolated;
 }
 
-// The offset of side k's step from its line in `r` (pipeline/position/plane_step.h), the mean
+// The offset of side k's step from its line in `r` (pipeline/position/plane_step.h): the mean
 // of the parts within kStepAgreePx of their median when at least kStepSupport of the parts
-// are; NaN otherwise.
+// are; else, `mayDrift`, when at least that many lie within kStepAgreePx of a straight line
+// that drifts by at most kStepDriftDeg, the line's offset at the side's middle; NaN otherwise.
 double PositionStage::sideStep(const Candidate& cand, const position::CaliperResult& r, int k,
-                               const position::StepParams& sp, std::array<double, position::kStepSegments>* out) const {
+                               const position::StepParams& sp, std::array<double, position::kStepSegments>* out,
+                               bool mayDrift) const {
   const int needed = static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
   const auto parts = position::sideSteps(dots_, top_, cand.z, r.pose, r.width, r.height, k, sp, needed);
   if (out) *out = parts;
@@ -523,19 +567,30 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
       sum += sorted[i];
       ++agree;
     }
-  return agree >= needed ? sum / agree : std::numeric_limits<double>::quiet_NaN();
+  if (agree >= needed || !mayDrift) return agree >= needed ? sum / agree : std::numeric_limits<double>::quiet_NaN();
+  // A face turned against its box: its parts' steps drift along the side, on a straight line.
+  const double spacing = (k % 2 == 0 ? r.height : r.width) * (1 - 2 * sp.cornerShare) / position::kStepSegments;
+  const PartsLine line = partsLine(parts);
+  if (n < needed || line.residual > kStepAgreePx || std::abs(line.slope) > spacing * std::tan(deg2rad(kStepDriftDeg)))
+    return std::numeric_limits<double>::quiet_NaN();
+  return line.middle;
 }
 
-// The step of side k of `r` deeper inside than nearStepParams_ searches, when the side's rim
-// there is not on the face's plane in most parts (the face reaches beyond its box's side by
-// more than kNearStepPx); NaN otherwise. Flat lines (the projector's shadow, a saturated
-// label) say nothing.
-double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
+// Whether side k's rim kNearStepPx inside `r` is not on the face's plane in most parts
+// (kStepSupport): the face reaches beyond its box's side by more than that. Flat lines (the
+// projector's shadow, a saturated label) say nothing.
+// deepStep: the step of side k of `r` deeper inside than nearStepParams_ searches, when its
+// rim is off the plane so; NaN otherwise.
+bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const {
   const auto inside =
       position::sideCorrelation(dots_, top_, cand.z, r.pose, r.width, r.height, k, -kNearStepPx, nearStepParams_);
   const int notOnPlane = static_cast<int>(std::count_if(
       inside.begin(), inside.end(), [&](double v) { return v < nearStepParams_.onPlane; }));  // false for NaN
-  if (notOnPlane < static_cast<int>(std::ceil(kStepSupport * position::kStepSegments))) return std::numeric_limits<double>::quiet_NaN();
+  return notOnPlane >= static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
+}
+
+double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
+  if (!rimOffPlane(cand, r, k)) return std::numeric_limits<double>::quiet_NaN();
   // Side k moved in to the middle of the deeper search, whose range reaches kNearStepPx in.
   const double depth = std::min(kDeepStepPx, 0.25 * (k % 2 == 0 ? r.width : r.height));
   const double centre = kNearStepPx + depth / 2;
@@ -544,7 +599,7 @@ double PositionStage::deepStep(const Candidate& cand, const position::CaliperRes
   position::StepParams deep = nearStepParams_;
   deep.rangePx = depth / 2;
   deep.fallPx = kDeepFallPx;
-  return sideStep(cand, in, k, deep) - centre;
+  return sideStep(cand, in, k, deep, nullptr, true) - centre;
 }
 
 // Whether moving the sides of `axis` of `r` out by x (side `axis`) and y (the opposite one)
@@ -629,8 +684,10 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
       if (!std::isfinite(deep) || ++steps > kMaxStepSides) return false;
       setAxis(r, axis, other == a ? deep : -deep, other == a ? -deep : deep);
       step[other] = true;
-      pa = step[a] && other != a ? sideStep(cand, r, a, stepParams_) : 0;
-      pb = step[b] && other != b ? sideStep(cand, r, b, stepParams_) : 0;
+      position::StepParams moved = stepParams_;
+      moved.fallPx = kDeepFallPx;
+      pa = step[a] && other != a ? sideStep(cand, r, a, moved) : 0;
+      pb = step[b] && other != b ? sideStep(cand, r, b, moved) : 0;
     }
     if (!std::isfinite(pa) || !std::isfinite(pb)) return false;
     if (step[a] != step[b]) {
@@ -699,9 +756,10 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
 // each side, by the side's length times the turn. Each side whose steps lie on a straight line
 // (at least 3 parts, within kStepLinePx; one part of four may be left out: a neighbour's
 // corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
-// must, within kStepTurnAgreeDeg of each other. NaN otherwise.
+// must, within kStepTurnAgreeDeg of each other (of three or four, all but the one furthest
+// from their mean may). NaN otherwise.
 double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const {
-  double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
+  double degs[4], levers[4];
   int sides = 0;
   for (int k = 0; k < 4; ++k) {
     const double length = k % 2 == 0 ? r.height : r.width;
@@ -709,43 +767,41 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
     // The straight line through the parts' steps, all of them or all but the one left out.
     double slope = 0, lever = 0, worst = 1e300;
     for (int out = -1; out < position::kStepSegments; ++out) {
-      double n = 0, st = 0, ss = 0;
-      for (int i = 0; i < position::kStepSegments; ++i)
-        if (i != out && std::isfinite(parts[k][i])) {
-          ++n;
-          st += i;
-          ss += parts[k][i];
-        }
-      if (n < 3) continue;
-      const double tm = st / n, sm = ss / n;
-      double stt = 0, sts = 0;
-      for (int i = 0; i < position::kStepSegments; ++i)
-        if (i != out && std::isfinite(parts[k][i])) {
-          stt += (i - tm) * (i - tm);
-          sts += (i - tm) * (parts[k][i] - sm);
-        }
-      double residual = 0;
-      for (int i = 0; i < position::kStepSegments; ++i)
-        if (i != out && std::isfinite(parts[k][i]))
-          residual = std::max(residual, std::abs(sm + sts / stt * (i - tm) - parts[k][i]));
-      if (residual <= kStepLinePx && residual < worst) {
-        worst = residual;
-        slope = sts / stt;  // pixels per part
-        lever = stt * spacing * spacing;
+      const PartsLine line = partsLine(parts[k], out);
+      if (line.n < 3) continue;
+      if (line.residual <= kStepLinePx && line.residual < worst) {
+        worst = line.residual;
+        slope = line.slope;  // pixels per part
+        lever = line.spread * spacing * spacing;
       }
-      if (out == -1 && residual <= kStepLinePx) break;  // all parts on one line
+      if (out == -1 && line.residual <= kStepLinePx) break;  // all parts on one line
     }
     if (lever == 0) continue;
     // Turned by d, a side's offset at distance t along it changes by -t * d.
-    const double deg = rad2deg(-std::atan(slope / spacing));
-    sum += deg * lever;
-    weight += lever;
-    lo = std::min(lo, deg);
-    hi = std::max(hi, deg);
-    ++sides;
+    degs[sides] = rad2deg(-std::atan(slope / spacing));
+    levers[sides++] = lever;
   }
-  if (sides < 2 || hi - lo > kStepTurnAgreeDeg) return std::numeric_limits<double>::quiet_NaN();
-  return sum / weight;
+  // The weighted mean of the sides' turns when they agree; of three or more that do not, the
+  // one furthest from the mean may be left out (a side's steps bent by a neighbour's corner).
+  auto agreed = [&](int without) {
+    double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
+    for (int i = 0; i < sides; ++i)
+      if (i != without) {
+        sum += degs[i] * levers[i];
+        weight += levers[i];
+        lo = std::min(lo, degs[i]);
+        hi = std::max(hi, degs[i]);
+      }
+    return std::pair{sum / weight, hi - lo <= kStepTurnAgreeDeg};
+  };
+  if (sides < 2) return std::numeric_limits<double>::quiet_NaN();
+  const auto [mean, agree] = agreed(-1);
+  if (agree) return mean;
+  int furthest = 0;
+  for (int i = 1; i < sides; ++i)
+    if (std::abs(degs[i] - mean) > std::abs(degs[furthest] - mean)) furthest = i;
+  const auto [rest, restAgree] = agreed(furthest);
+  return sides >= 3 && restAgree ? rest : std::numeric_limits<double>::quiet_NaN();
 }
 
 namespace {

@@ -97,12 +97,13 @@ class PositionStage {
                       position::CaliperResult& sides, bool isolated) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
-                  std::array<double, position::kStepSegments>* parts = nullptr) const;
+                  std::array<double, position::kStepSegments>* parts = nullptr, bool mayDrift = false) const;
   double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const;
   void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                      position::CaliperResult& sides) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
                 const position::CaliperParams& cp) const;
+  bool rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const;
   double deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const;
   double edgeForPair(const position::CaliperResult& r, int k, double known, int model,
                      const position::CaliperParams& cp, Worker& w) const;

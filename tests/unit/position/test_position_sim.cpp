@@ -177,6 +177,43 @@ TEST(PositionOnSimulatedCell, AFaceWithASideOfTheOtherPolarityMayHaveASideOnItsS
   EXPECT_EQ(scenesSucceeding(1717, {167}), 1);
 }
 
+// Boxes at a pallet's edge whose faces S put 31 and 37 mm off, turned 1.8 and 3.5 degrees
+// against them, one side out over a gap between two boards. Deeper inside, that side's step
+// lies 20.1, 20.8 and 22.2 px in (and 22.1, 25.7, 26.9): the parts drift along the side, as
+// they do for a face turned against its box, and did not agree within 1 px. In the deeper
+// search, parts on a straight line (within 1 px, drifting by at most 6 degrees) now give the
+// step at the side's middle.
+TEST(PositionOnSimulatedCell, TheStepsOfAFaceTurnedAgainstItsBoxMayDrift) {
+  EXPECT_EQ(scenesSucceeding(4545, {240}) + scenesSucceeding(9595, {880}), 2);
+}
+
+// A box with a dark print band along its length, whose edge runs across the whole face at
+// 0.31 of its width: the seam check took it for the gap between two boxes. The box stands
+// alone on its layer in the range image, so there is no neighbour of its height to share a
+// seam with; the seam check is left out for a face on such a box (the check for smaller
+// boxes side by side stays). 9595/194 holds a face of a box alone that reaches 42 mm beyond
+// it over a white floor marking, with the box's edge across it: the rim inside its side is
+// off the face's plane, so it is checked, and stays out.
+TEST(PositionOnSimulatedCell, ABoxAloneOnItsLayerHasNoSeam) {
+  EXPECT_EQ(scenesSucceeding(6262, {857}), 1);
+  EXPECT_EQ(scenesSucceeding(9595, {194}), 1);
+}
+
+// A box whose face S put 14 mm off along its length, with no edge on one end (a bright strip
+// beyond it). Moved across onto the other end's step 11.5 px deeper inside, the end without
+// edge lies on its step, but the correlation falls there over 1.5 px (the box's side wall
+// seen beside it), as the deeper search allows and the near one did not.
+TEST(PositionOnSimulatedCell, AFaceMovedOntoItsStepMayHaveASlowFallOnTheOtherSide) {
+  EXPECT_EQ(scenesSucceeding(1717, {38}), 1);
+}
+
+// A face 2.9 degrees off its box: three of its sides' steps lie on lines, turned 2.2, 2.7 and
+// 3.7 degrees, which do not agree within 1 degree. Left out, the one furthest from their mean
+// leaves two that do, and the face is turned onto its box.
+TEST(PositionOnSimulatedCell, TheStepTurnOfOneSideMayBeLeftOut) {
+  EXPECT_EQ(scenesSucceeding(8484, {379}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
