@@ -756,8 +756,7 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
 // each side, by the side's length times the turn. Each side whose steps lie on a straight line
 // (at least 3 parts, within kStepLinePx; one part of four may be left out: a neighbour's
 // corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
-// must, within kStepTurnAgreeDeg of each other (of three or four, all but the one furthest
-// from their mean may). NaN otherwise.
+// must, within kStepTurnAgreeDeg of each other. NaN otherwise.
 double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const {
   double degs[4], levers[4];
   int sides = 0;
@@ -781,27 +780,15 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
     degs[sides] = rad2deg(-std::atan(slope / spacing));
     levers[sides++] = lever;
   }
-  // The weighted mean of the sides' turns when they agree; of three or more that do not, the
-  // one furthest from the mean may be left out (a side's steps bent by a neighbour's corner).
-  auto agreed = [&](int without) {
-    double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
-    for (int i = 0; i < sides; ++i)
-      if (i != without) {
-        sum += degs[i] * levers[i];
-        weight += levers[i];
-        lo = std::min(lo, degs[i]);
-        hi = std::max(hi, degs[i]);
-      }
-    return std::pair{sum / weight, hi - lo <= kStepTurnAgreeDeg};
-  };
   if (sides < 2) return std::numeric_limits<double>::quiet_NaN();
-  const auto [mean, agree] = agreed(-1);
-  if (agree) return mean;
-  int furthest = 0;
-  for (int i = 1; i < sides; ++i)
-    if (std::abs(degs[i] - mean) > std::abs(degs[furthest] - mean)) furthest = i;
-  const auto [rest, restAgree] = agreed(furthest);
-  return sides >= 3 && restAgree ? rest : std::numeric_limits<double>::quiet_NaN();
+  double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
+  for (int i = 0; i < sides; ++i) {
+    sum += degs[i] * levers[i];
+    weight += levers[i];
+    lo = std::min(lo, degs[i]);
+    hi = std::max(hi, degs[i]);
+  }
+  return hi - lo <= kStepTurnAgreeDeg ? sum / weight : std::numeric_limits<double>::quiet_NaN();
 }
 
 namespace {

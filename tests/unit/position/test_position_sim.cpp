@@ -207,13 +207,6 @@ TEST(PositionOnSimulatedCell, AFaceMovedOntoItsStepMayHaveASlowFallOnTheOtherSid
   EXPECT_EQ(scenesSucceeding(1717, {38}), 1);
 }
 
-// A face 2.9 degrees off its box: three of its sides' steps lie on lines, turned 2.2, 2.7 and
-// 3.7 degrees, which do not agree within 1 degree. Left out, the one furthest from their mean
-// leaves two that do, and the face is turned onto its box.
-TEST(PositionOnSimulatedCell, TheStepTurnOfOneSideMayBeLeftOut) {
-  EXPECT_EQ(scenesSucceeding(8484, {379}), 1);
-}
-
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
