@@ -69,7 +69,8 @@ constexpr double kNearStepPx = 10;
 // (correlation below onPlane: on a step's own fall it may still lie above offPlane) has its
 // step deeper inside: searched up to kDeepStepPx further in, where the correlation
 // may take up to kDeepFallPx to fall (a face that reaches over its box's side wall seen
-// beside it; 1 px elsewhere), and where the parts may lie within kStepAgreePx of a straight
+// beside it; so may the opposite side's step once the face has moved onto this one; 1 px
+// elsewhere), and where the parts may lie within kStepAgreePx of a straight
 // line instead of their median (a face that S put this far off may be turned against its box
 // by up to kStepDriftDeg: its steps drift along the side).
 constexpr double kDeepStepPx = 30;
@@ -678,7 +679,8 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
       // No step near the side without an edge, and inside the other side, the face's rim is
       // not on its plane: the face reaches beyond its box there (on an edge of the surface
       // below, such as a pallet board's). Moved across onto that side's step deeper inside,
-      // it is measured from there, with that side on its step.
+      // it is measured from there, with that side on its step; the side without an edge may
+      // then have its step fall as slowly as the deeper one's (kDeepFallPx).
       const int other = step[a] ? b : a;
       const double deep = deepStep(cand, r, other);
       if (!std::isfinite(deep) || ++steps > kMaxStepSides) return false;
