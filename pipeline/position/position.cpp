@@ -568,11 +568,12 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
       sum += sorted[i];
       ++agree;
     }
-  if (agree >= needed || !mayDrift) return agree >= needed ? sum / agree : std::numeric_limits<double>::quiet_NaN();
+  if (agree >= needed) return sum / agree;
+  if (!mayDrift || n < needed) return std::numeric_limits<double>::quiet_NaN();
   // A face turned against its box: its parts' steps drift along the side, on a straight line.
   const double spacing = (k % 2 == 0 ? r.height : r.width) * (1 - 2 * sp.cornerShare) / position::kStepSegments;
   const PartsLine line = partsLine(parts);
-  if (n < needed || line.residual > kStepAgreePx || std::abs(line.slope) > spacing * std::tan(deg2rad(kStepDriftDeg)))
+  if (line.residual > kStepAgreePx || std::abs(line.slope) > spacing * std::tan(deg2rad(kStepDriftDeg)))
     return std::numeric_limits<double>::quiet_NaN();
   return line.middle;
 }
@@ -760,7 +761,7 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
 // corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
 // must, within kStepTurnAgreeDeg of each other. NaN otherwise.
 double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const {
-  double degs[4], levers[4];
+  double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
   int sides = 0;
   for (int k = 0; k < 4; ++k) {
     const double length = k % 2 == 0 ? r.height : r.width;
@@ -779,18 +780,15 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
     }
     if (lever == 0) continue;
     // Turned by d, a side's offset at distance t along it changes by -t * d.
-    degs[sides] = rad2deg(-std::atan(slope / spacing));
-    levers[sides++] = lever;
+    const double deg = rad2deg(-std::atan(slope / spacing));
+    sum += deg * lever;
+    weight += lever;
+    lo = std::min(lo, deg);
+    hi = std::max(hi, deg);
+    ++sides;
   }
-  if (sides < 2) return std::numeric_limits<double>::quiet_NaN();
-  double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
-  for (int i = 0; i < sides; ++i) {
-    sum += degs[i] * levers[i];
-    weight += levers[i];
-    lo = std::min(lo, degs[i]);
-    hi = std::max(hi, degs[i]);
-  }
-  return hi - lo <= kStepTurnAgreeDeg ? sum / weight : std::numeric_limits<double>::quiet_NaN();
+  if (sides < 2 || hi - lo > kStepTurnAgreeDeg) return std::numeric_limits<double>::quiet_NaN();
+  return sum / weight;
 }
 
 namespace {
