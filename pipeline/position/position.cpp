@@ -487,7 +487,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
-  turnWithSteps(cand, m, cp, w, sides);
+  turnWithSteps(cand, m, cp, w, sides, isolated);
   // The caliper's angle checked by measurements anew around it (sides.h: remeasureTurned); the
   // new face must agree with its steps.
   if (position::CaliperResult t = sides;
@@ -593,13 +593,16 @@ bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperRe
 
 double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
   if (!rimOffPlane(cand, r, k)) return std::numeric_limits<double>::quiet_NaN();
-  // Side k moved in to the middle of the deeper search, whose range reaches kNearStepPx in.
+  // Side k moved in to the middle of the deeper search. Its range reaches past kNearStepPx by
+  // the run that must follow a step and a sample: the near search needs the run inside a
+  // step, this one the run outside it, so a step just beyond kNearStepPx in is found here.
   const double depth = std::min(kDeepStepPx, 0.25 * (k % 2 == 0 ? r.width : r.height));
-  const double centre = kNearStepPx + depth / 2;
+  const double overlap = nearStepParams_.outerPx + nearStepParams_.stepPx;
+  const double centre = kNearStepPx + (depth - overlap) / 2;
   position::CaliperResult in = r;
   setAxis(in, k % 2, k < 2 ? -centre : 0, k < 2 ? 0 : -centre);
   position::StepParams deep = nearStepParams_;
-  deep.rangePx = depth / 2;
+  deep.rangePx = (depth + overlap) / 2;
   deep.fallPx = kDeepFallPx;
   return sideStep(cand, in, k, deep, nullptr, true) - centre;
 }
@@ -759,10 +762,16 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
 // each side, by the side's length times the turn. Each side whose steps lie on a straight line
 // (at least 3 parts, within kStepLinePx; one part of four may be left out: a neighbour's
 // corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
-// must, within kStepTurnAgreeDeg of each other. NaN otherwise.
-double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const {
-  double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
-  int sides = 0;
+// must, within kStepTurnAgreeDeg of each other. Where they do not all agree, three that do
+// outvote the fourth, and of three sides two perpendicular ones outvote the third (not two
+// parallel ones: both short sides' steps may drift along a face that lies on its box); of
+// several such choices, the one whose sides agree best. Only `mayOutvote`: for the first turn
+// of a face, not for the passes after it, whose small turns left to make are below the
+// sides' disagreement. NaN otherwise.
+double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts,
+                                  bool mayOutvote) const {
+  double degs[4], levers[4];
+  int side[4], sides = 0;
   for (int k = 0; k < 4; ++k) {
     const double length = k % 2 == 0 ? r.height : r.width;
     const double spacing = length * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
@@ -780,15 +789,43 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
     }
     if (lever == 0) continue;
     // Turned by d, a side's offset at distance t along it changes by -t * d.
-    const double deg = rad2deg(-std::atan(slope / spacing));
-    sum += deg * lever;
-    weight += lever;
-    lo = std::min(lo, deg);
-    hi = std::max(hi, deg);
-    ++sides;
+    degs[sides] = rad2deg(-std::atan(slope / spacing));
+    levers[sides] = lever;
+    side[sides++] = k;
   }
-  if (sides < 2 || hi - lo > kStepTurnAgreeDeg) return std::numeric_limits<double>::quiet_NaN();
-  return sum / weight;
+  // The weighted mean of the sides' turns (all but side `without`) and how far they spread.
+  auto agreed = [&](int without) {
+    double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
+    for (int i = 0; i < sides; ++i)
+      if (i != without) {
+        sum += degs[i] * levers[i];
+        weight += levers[i];
+        lo = std::min(lo, degs[i]);
+        hi = std::max(hi, degs[i]);
+      }
+    return std::pair{sum / weight, hi - lo};
+  };
+  if (sides < 2) return std::numeric_limits<double>::quiet_NaN();
+  const auto [all, spread] = agreed(-1);
+  if (spread <= kStepTurnAgreeDeg) return all;
+  double best = std::numeric_limits<double>::quiet_NaN(), bestSpread = kStepTurnAgreeDeg;
+  if (!mayOutvote) return best;
+  // Three sides that agree outvote the fourth; of three, two perpendicular ones the third.
+  // Where more than one may be left out, the rest that agree best.
+  for (int out = 0; out < sides && sides >= 3; ++out) {
+    if (sides == 3) {
+      int axes = 0;
+      for (int i = 0; i < 3; ++i)
+        if (i != out) axes |= 1 << (side[i] % 2);
+      if (axes != 3) continue;
+    }
+    const auto [rest, restSpread] = agreed(out);
+    if (restSpread <= bestSpread) {
+      best = rest;
+      bestSpread = restSpread;
+    }
+  }
+  return best;
 }
 
 namespace {
@@ -831,26 +868,35 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 // its sides over their whole length (a neighbour's straight edge, the flank of a wedge of
 // gap), and the caliper's sharpest angle followed them. Its steps give the turn; turned by
 // it (again, up to kStepTurnPasses times, while they still show kMinStepTurnDeg), the face is
-// measured again at that angle. The new measurement replaces the first when both axes are
-// pairs of the model's size with edges along every side, its steps agree with its sides, and
-// they lie straighter along them than before.
+// measured again at that angle (a face alone on its layer, `isolated`, with either polarity
+// where its own gives no pairs: as eitherPolarity measures it). The new measurement replaces
+// the first when both axes are pairs of the model's size with edges along every side, its
+// steps agree with its sides, and they lie straighter along them than before.
 void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
-                                  Worker& w, position::CaliperResult& sides) const {
+                                  Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (!dots_.valid()) return;
-  double turn = stepTurnDeg(sides, w.steps);
+  double turn = stepTurnDeg(sides, w.steps, true);
   if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return;
   const position::FaceSteps before = w.steps;
   position::CaliperParams near = cp;
   near.rangePx = kNearStepPx;
   position::CaliperResult t = sides;
+  auto paired = [](const position::CaliperResult& c) {
+    return c.measured[0] && c.measured[1] && *std::min_element(c.support.begin(), c.support.end()) >= kMinSideSupport;
+  };
   for (int pass = 0; pass < kStepTurnPasses; ++pass) {
     contour::Pose2 at = t.pose;
     at.angleDeg += turn;
     t = position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, near, w.caliper);
-    if (!t.measured[0] || !t.measured[1] || *std::min_element(t.support.begin(), t.support.end()) < kMinSideSupport)
-      return;
+    if (!paired(t) && isolated && !near.ignorePolarity) {
+      // A box alone on its layer may have a side against something brighter (eitherPolarity).
+      position::CaliperParams either = near;
+      either.ignorePolarity = true;
+      t = position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
+    }
+    if (!paired(t)) return;
     if (!agreesWithSteps(cand, cp, w, t)) return;
-    turn = stepTurnDeg(t, w.steps);
+    turn = stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
   }
   if (straighter(before, w.steps)) sides = t;

@@ -98,9 +98,9 @@ class PositionStage {
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
                   std::array<double, position::kStepSegments>* parts = nullptr, bool mayDrift = false) const;
-  double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts) const;
+  double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts, bool mayOutvote) const;
   void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
-                     position::CaliperResult& sides) const;
+                     position::CaliperResult& sides, bool isolated) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
                 const position::CaliperParams& cp) const;
   bool rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const;

@@ -207,6 +207,33 @@ TEST(PositionOnSimulatedCell, AFaceMovedOntoItsStepMayHaveASlowFallOnTheOtherSid
   EXPECT_EQ(scenesSucceeding(1717, {38}), 1);
 }
 
+// A face 8.4 mm off along its length, measured 2.5 % long on the far flank of a strip beyond
+// one end: that end's step lies 10.5 px inside it. The near search (10 px, with the 2 px run
+// before a step) and the deeper one (from 10 px in, with the 1 px run after a step) both
+// missed it; the deeper search now reaches past 10 px by that run and a sample.
+TEST(PositionOnSimulatedCell, AStepJustBeyondTheNearSearchIsFoundDeeper) {
+  EXPECT_EQ(scenesSucceeding(5656, {887}), 1);
+}
+
+// Faces 2.3 and 2.9 degrees off their box whose sides' step turns do not all agree within
+// 1 degree: on 6767/761 three sides give 1.9-2.5 degrees and the fourth 0.3; on 8484/379 a
+// long side gives 3.7 and the short ones 2.7 and 2.2. Three sides that agree outvote the
+// fourth, two perpendicular ones the third. Not two parallel ones: the short sides' steps may
+// both drift along a face that lies on its box (7373/790 broke once so). Nor in the passes
+// after the first turn: 6262/331, 0.5 degrees off and turned 0.8 by its steps, then had sides
+// giving 0.1, 0.4 and 1.1 degrees more; turned on by two of them it ended 1.2 degrees off.
+TEST(PositionOnSimulatedCell, SidesWhoseStepTurnsAgreeOutvoteTheRest) {
+  EXPECT_EQ(scenesSucceeding(6767, {761}) + scenesSucceeding(8484, {379}), 2);
+  EXPECT_EQ(scenesSucceeding(7373, {790}) + scenesSucceeding(6262, {331}), 2);
+}
+
+// A box alone on its layer, 1.6 degrees off, one side against a pallet's bright boards: turned
+// by its steps, that side's edge is of the other polarity, and the turned face is measured
+// with either polarity, as the face alone is (eitherPolarity).
+TEST(PositionOnSimulatedCell, ABoxAloneTurnedByItsStepsIsMeasuredWithEitherPolarity) {
+  EXPECT_EQ(scenesSucceeding(6767, {340}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
