@@ -192,7 +192,9 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.dots_.rightCam.centreInRobot = cv::Point3d(rightToRobot(0, 3), rightToRobot(1, 3), rightToRobot(2, 3));
   s.models_ = models;
   s.params_ = params;
-  s.stepParams_.rangePx = kCaliperRangePx;
+  // Both searches reach the on-plane run a step needs before it further, so that a step at
+  // the end of their range has its run in it.
+  s.stepParams_.rangePx = kCaliperRangePx + s.stepParams_.innerPx;
   s.nearStepParams_.rangePx = kNearStepPx + s.nearStepParams_.innerPx;
   s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
   position::CaliperParams cp;

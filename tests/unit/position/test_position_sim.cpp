@@ -227,6 +227,14 @@ TEST(PositionOnSimulatedCell, SidesWhoseStepTurnsAgreeOutvoteTheRest) {
   EXPECT_EQ(scenesSucceeding(7373, {790}) + scenesSucceeding(6262, {331}), 2);
 }
 
+// A box600 alone on its layer over boxes of its brightness, put 10.6 mm off along its length by
+// S, neither end with an edge: one end's step lay 7.7 px out, the other's 10.5 px in, whose
+// on-plane run began beyond the step search's 12 px. That search, as the near one, now
+// reaches 2 px further, the run a step needs before it. (A box300 inside it was taken instead.)
+TEST(PositionOnSimulatedCell, AStepAtTheEndOfTheSearchHasItsRunInRange) {
+  EXPECT_EQ(scenesSucceeding(1212, {332}), 1);
+}
+
 // A box alone on its layer, 1.6 degrees off, one side against a pallet's bright boards: turned
 // by its steps, that side's edge is of the other polarity, and the turned face is measured
 // with either polarity, as the face alone is (eitherPolarity).
