@@ -810,11 +810,11 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
   if (sides < 2) return std::numeric_limits<double>::quiet_NaN();
   const auto [all, spread] = agreed(-1);
   if (spread <= kStepTurnAgreeDeg) return all;
-  double best = std::numeric_limits<double>::quiet_NaN(), bestSpread = kStepTurnAgreeDeg;
-  if (!mayOutvote) return best;
+  if (!mayOutvote || sides < 3) return std::numeric_limits<double>::quiet_NaN();
   // Three sides that agree outvote the fourth; of three, two perpendicular ones the third.
   // Where more than one may be left out, the rest that agree best.
-  for (int out = 0; out < sides && sides >= 3; ++out) {
+  double best = std::numeric_limits<double>::quiet_NaN(), bestSpread = kStepTurnAgreeDeg;
+  for (int out = 0; out < sides; ++out) {
     if (sides == 3) {
       int axes = 0;
       for (int i = 0; i < 3; ++i)
