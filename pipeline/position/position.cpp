@@ -192,8 +192,8 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.dots_.rightCam.centreInRobot = cv::Point3d(rightToRobot(0, 3), rightToRobot(1, 3), rightToRobot(2, 3));
   s.models_ = models;
   s.params_ = params;
-  // Both searches reach the on-plane run a step needs before it further, so that a step at
-  // the end of their range has its run in it.
+  // Both step searches reach further by the on-plane run a step needs before it, so that a
+  // step at the end of their range has its run inside it.
   s.stepParams_.rangePx = kCaliperRangePx + s.stepParams_.innerPx;
   s.nearStepParams_.rangePx = kNearStepPx + s.nearStepParams_.innerPx;
   s.workers_.resize(static_cast<size_t>(params.threads > 0 ? params.threads : std::clamp(cv::getNumThreads(), 1, 8)));
@@ -583,8 +583,6 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
 // Whether side k's rim kNearStepPx inside `r` is not on the face's plane in most parts
 // (kStepSupport): the face reaches beyond its box's side by more than that. Flat lines (the
 // projector's shadow, a saturated label) say nothing.
-// deepStep: the step of side k of `r` deeper inside than nearStepParams_ searches, when its
-// rim is off the plane so; NaN otherwise.
 bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const {
   const auto inside =
       position::sideCorrelation(dots_, top_, cand.z, r.pose, r.width, r.height, k, -kNearStepPx, nearStepParams_);
@@ -593,6 +591,8 @@ bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperRe
   return notOnPlane >= static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
 }
 
+// The step of side k of `r` deeper inside than nearStepParams_ searches, when its rim is off
+// the plane (rimOffPlane); NaN otherwise.
 double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
   if (!rimOffPlane(cand, r, k)) return std::numeric_limits<double>::quiet_NaN();
   // Side k moved in to the middle of the deeper search. Its range reaches past kNearStepPx by
