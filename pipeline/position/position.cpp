@@ -43,6 +43,7 @@ constexpr double kIsolatedInside = 0.9;
 constexpr double kIsolatedScore = 0.5;
 constexpr double kReversedSideScore = 0.35;    // S of a face with a side of the other polarity ...
 constexpr double kReversedEitherScore = 0.7;   // ... and its S counted with either polarity
+constexpr double kIsolatedEitherScore = 0.7;   // S with either polarity of a face alone, darker than its ground
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
 constexpr double kSeamEndFrom = 0.02, kSeamEndTo = 0.12;  // a seam's ends (shares of its length) ...
 constexpr double kSeamEndSupport = 0.5;                  // ... have an edge along this share
@@ -334,10 +335,21 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   // The later rounds of a scene search next to faces already found, on the same layer: the
   // view of the first round serves them when it covers them. (It is not made larger to
   // cover more: the edge threshold follows the view's content, and more floor raises it.)
-  if (viewValid_ && std::abs(z - top_.z) <= kSameLayerMm / 2 && lo[0] >= top_.x0 && lo[1] >= top_.y0 &&
-      hi[0] <= top_.x0 + top_.size.width * top_.pxMm && hi[1] <= top_.y0 + top_.size.height * top_.pxMm)
-    return;
+  if (!(viewValid_ && std::abs(z - top_.z) <= kSameLayerMm / 2 && lo[0] >= top_.x0 && lo[1] >= top_.y0 &&
+        hi[0] <= top_.x0 + top_.size.width * top_.pxMm && hi[1] <= top_.y0 + top_.size.height * top_.pxMm))
+    makeView(z, lo, hi);
+  // The response planes of either polarity, for faces alone on their layer (positionOne's
+  // coarse search); made only for a view that has such a candidate.
+  if (!eitherValid_ && !rule_.ignorePolarity &&
+      std::any_of(group.begin(), group.end(), [](const Candidate* c) { return isolatedInRange(*c); })) {
+    contour::computeResponses(cdilated_, contour::MatchRule{rule_.codeTolerance, true}, ceither_, &ceitherExtents_);
+    eitherValid_ = true;
+  }
+}
+
+void PositionStage::makeView(double z, const double lo[2], const double hi[2]) {
   viewValid_ = true;
+  eitherValid_ = false;
   top_.z = z;
   const double distance = std::max(100.0, cam_.centreInRobot.z - top_.z);
   top_.pxMm = params_.pixelMm > 0 ? params_.pixelMm : std::max(0.2, distance / cam_.K(0, 0));
@@ -347,10 +359,11 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   top_.size = cv::Size(std::clamp(static_cast<int>((hi[0] - lo[0]) / top_.pxMm) + 1, 16, 4096),
                        std::clamp(static_cast<int>((hi[1] - lo[1]) / top_.pxMm) + 1, 16, 4096));
   const cv::Size vs = top_.size, cs(vs.width / 2, vs.height / 2);
-  cv::Mat* views[] = {&mapx_, &mapy_, &view_, &gx_, &gy_, &codes_, &dilated_, &coarse_, &cgx_, &cgy_, &ccodes_,
-                      &cdilated_, &cresponses_};
-  const int types[] = {CV_32F, CV_32F, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U, CV_8U};
-  for (int i = 0; i < 13; ++i)
+  cv::Mat* views[] = {&mapx_, &mapy_, &view_,  &gx_,       &gy_,         &codes_,  &dilated_,
+                      &coarse_, &cgx_,  &cgy_, &ccodes_, &cdilated_, &cresponses_, &ceither_};
+  const int types[] = {CV_32F, CV_32F, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U,
+                       CV_8U,  CV_32F, CV_32F, CV_8U, CV_8U, CV_8U, CV_8U};
+  for (int i = 0; i < 14; ++i)
     *views[i] = grownView(viewStores_[static_cast<size_t>(i)], i < 7 ? vs : i < 12 ? cs : cv::Size(cs.width, 8 * cs.height),
                           types[i]);
   position::topViewMaps(top_, cam_, kMapStep, mapx_, mapy_, obj_, img_);
@@ -388,65 +401,87 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   const cv::Rect window(static_cast<int>(std::lround(at.x / 2)) - half, static_cast<int>(std::lround(at.y / 2)) - half,
                         2 * half + 1, 2 * half + 1);
   const int steps = static_cast<int>(std::ceil(params_.searchDeg / kCoarseStepDeg));
+  // The best S over the window's angles on one set of response planes, its angle and where.
   // angleBest[i], angleAt[i]: the best S and where, at angle cand.rz + (lo + i) steps.
-  w.angleBest.clear();
-  w.angleAt.clear();
-  auto coarseAt = [&](int k, bool front) {
-    contour::placeTemplate(w.coarseTmpl, cand.rz + k * kCoarseStepDeg, 1.0, w.placed);
-    cv::Mat map = grownView(w.map, window.size(), CV_16UC1);
-    contour::similarityMap(cresponses_, cdilated_.rows, w.placed, window, map, cextents_);
-    double v = 0;
-    cv::Point p;
-    cv::minMaxLoc(map, nullptr, &v, nullptr, &p);
-    w.angleBest.insert(front ? w.angleBest.begin() : w.angleBest.end(), v);
-    w.angleAt.insert(front ? w.angleAt.begin() : w.angleAt.end(), p);
+  struct Peak {
+    double s = 0, angle = 0;
+    cv::Point at;
   };
-  int lo = -steps, hi = steps;
-  for (int k = lo; k <= hi; ++k) coarseAt(k, false);
-  // The run of angles that reach the maximum. Where it touches an end of the window, the
-  // candidate's angle was further off than the window allows (extraction on a blob of boxes
-  // pressed together): the window grows that way, up to kExtraSteps more.
-  double best = 0;
-  int first = 0, last = 0;
-  for (;;) {
-    best = *std::max_element(w.angleBest.begin(), w.angleBest.end());
-    first = 0;
-    while (w.angleBest[first] < best) ++first;
-    last = first;
-    while (last + 1 < static_cast<int>(w.angleBest.size()) && w.angleBest[last + 1] >= best) ++last;
-    if (best <= 0) break;
-    if (first == 0 && lo > -steps - kExtraSteps) {
-      coarseAt(--lo, true);
-    } else if (last == hi - lo && hi < steps + kExtraSteps) {
-      coarseAt(++hi, false);
-    } else {
-      break;
+  auto coarseSearch = [&](const cv::Mat& planes, const std::vector<int>& extents) {
+    w.angleBest.clear();
+    w.angleAt.clear();
+    auto coarseAt = [&](int k, bool front) {
+      contour::placeTemplate(w.coarseTmpl, cand.rz + k * kCoarseStepDeg, 1.0, w.placed);
+      cv::Mat map = grownView(w.map, window.size(), CV_16UC1);
+      contour::similarityMap(planes, cdilated_.rows, w.placed, window, map, extents);
+      double v = 0;
+      cv::Point p;
+      cv::minMaxLoc(map, nullptr, &v, nullptr, &p);
+      w.angleBest.insert(front ? w.angleBest.begin() : w.angleBest.end(), v);
+      w.angleAt.insert(front ? w.angleAt.begin() : w.angleAt.end(), p);
+    };
+    int lo = -steps, hi = steps;
+    for (int k = lo; k <= hi; ++k) coarseAt(k, false);
+    // The run of angles that reach the maximum. Where it touches an end of the window, the
+    // candidate's angle was further off than the window allows (extraction on a blob of boxes
+    // pressed together): the window grows that way, up to kExtraSteps more.
+    double best = 0;
+    int first = 0, last = 0;
+    for (;;) {
+      best = *std::max_element(w.angleBest.begin(), w.angleBest.end());
+      first = 0;
+      while (w.angleBest[first] < best) ++first;
+      last = first;
+      while (last + 1 < static_cast<int>(w.angleBest.size()) && w.angleBest[last + 1] >= best) ++last;
+      if (best <= 0) break;
+      if (first == 0 && lo > -steps - kExtraSteps) {
+        coarseAt(--lo, true);
+      } else if (last == hi - lo && hi < steps + kExtraSteps) {
+        coarseAt(++hi, false);
+      } else {
+        break;
+      }
     }
-  }
-  // The middle of the run (dilation makes S flat near the maximum).
-  const int mid = (first + last) / 2;
-  const double bestAngle = cand.rz + (lo + mid) * kCoarseStepDeg;
-  const cv::Point bestAt = w.angleAt[mid] + window.tl();
-  if (best <= 0) return false;
+    // The middle of the run (dilation makes S flat near the maximum).
+    const int mid = (first + last) / 2;
+    return Peak{best / static_cast<double>(w.coarseTmpl.size()), cand.rz + (lo + mid) * kCoarseStepDeg,
+                w.angleAt[mid] + window.tl()};
+  };
+  Peak peak = coarseSearch(cresponses_, cextents_);
+  if (peak.s <= 0) return false;
   // True/false is decided at the coarse level, where area averaging has halved the noise.
-  const double score = best / static_cast<double>(w.coarseTmpl.size());
+  const double score = peak.s;
   const bool isolated = isolatedInRange(cand);
   const double minScore = isolated ? std::min(params_.minScore, kIsolatedScore) : params_.minScore;
-  // A face beside something brighter than itself (a bright strip in a gap, light wrapping):
-  // at half resolution the narrow dark line between them blurs away, and that side shows an
-  // edge of the other polarity; a long side takes a third of S (on a pallet's boards, brighter
-  // than the face, most of the outline may). Counted with either polarity, S must reach
-  // kReversedEitherScore then (noise and print raise S of either polarity on any candidate);
-  // the sides at full resolution and the steps decide (on boards, a side without an edge of
-  // either polarity may be on its step, as on any face).
-  if (score < minScore) {
+  // A face alone on its layer that is darker than the boards or floor around it along most
+  // of its outline has S of its own polarity low, and its peak may lie on the boards' edges:
+  // the search is repeated with either polarity, where S must reach kIsolatedEitherScore (a
+  // face alone needs no other: the range image shows its outline), and the fine search
+  // counts either polarity too. Its sides are then measured with either polarity
+  // (eitherPolarity).
+  contour::MatchRule fineRule = rule_;
+  if (score < minScore && isolated && eitherValid_) {
+    const Peak either = coarseSearch(ceither_, ceitherExtents_);
+    if (either.s < kIsolatedEitherScore) return false;
+    peak = either;
+    fineRule.ignorePolarity = true;
+  } else if (score < minScore) {
+    // A face beside something brighter than itself (a bright strip in a gap, light
+    // wrapping): at half resolution the narrow dark line between them blurs away, and that
+    // side shows an edge of the other polarity; a long side takes a third of S (on a
+    // pallet's boards, brighter than the face, most of the outline may). Counted with either
+    // polarity, S must reach kReversedEitherScore then (noise and print raise S of either
+    // polarity on any candidate); the sides at full resolution and the steps decide (on
+    // boards, a side without an edge of either polarity may be on its step, as on any face).
     if (rule_.ignorePolarity || score < kReversedSideScore) return false;
-    contour::placeTemplate(w.coarseTmpl, bestAngle, 1.0, w.placed);
+    contour::placeTemplate(w.coarseTmpl, peak.angle, 1.0, w.placed);
     const contour::MatchRule either{rule_.codeTolerance, true};
-    if (contour::similarityRef(cdilated_, either, w.placed, bestAt.x, bestAt.y) <
+    if (contour::similarityRef(cdilated_, either, w.placed, peak.at.x, peak.at.y) <
         kReversedEitherScore * static_cast<double>(w.coarseTmpl.size()))
       return false;
   }
+  const double bestAngle = peak.angle;
+  const cv::Point bestAt = peak.at;
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
@@ -455,7 +490,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     for (int dy = -kFineShiftPx - 1; dy <= kFineShiftPx; ++dy)
       for (int dx = -kFineShiftPx - 1; dx <= kFineShiftPx; ++dx) {
         const int x = 2 * bestAt.x + dx, y = 2 * bestAt.y + dy;  // coarse pixel -> its fine block
-        const int s = contour::similarityRef(dilated_, rule_, w.placed, x, y);
+        const int s = contour::similarityRef(dilated_, fineRule, w.placed, x, y);
         if (s > fineBest) {
           fineBest = s;
           sx = sy = sa = 0;

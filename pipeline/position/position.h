@@ -74,6 +74,7 @@ class PositionStage {
   PositionStage() = default;
   Expected<void> prepareGray(const cv::Mat& gray);
   void prepareView(const std::vector<const Candidate*>& group);
+  void makeView(double z, const double lo[2], const double hi[2]);
   // Scratch of one positioning thread.
   struct Worker {
     std::vector<contour::ContourPoint> fineTmpl, coarseTmpl;
@@ -148,11 +149,12 @@ class PositionStage {
   double edgeThreshold_ = 0;
   bool viewValid_ = false;  // top_ and its images belong to the scene being positioned
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
-  cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_;
-  std::vector<int> cextents_;  // of cresponses_' rows
+  cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, ceither_;
+  std::vector<int> cextents_, ceitherExtents_;  // of cresponses_' and ceither_'s rows
+  bool eitherValid_ = false;  // ceither_ belongs to the view
   // Steady state without allocation: the view-sized Mats above are views of these grow-only
   // buffers (each worker's map grows in place); orderForPicking's scratch.
-  std::array<cv::Mat, 13> viewStores_;
+  std::array<cv::Mat, 14> viewStores_;
   mutable std::vector<std::pair<int, size_t>> keyed_;
   mutable std::vector<Detection> sorted_;
 };

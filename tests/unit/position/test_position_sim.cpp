@@ -242,6 +242,13 @@ TEST(PositionOnSimulatedCell, ABoxAloneTurnedByItsStepsIsMeasuredWithEitherPolar
   EXPECT_EQ(scenesSucceeding(6767, {340}), 1);
 }
 
+// A box alone on its layer on a pallet's boards, darker than the boards along most of its
+// outline: S of its own polarity 0.48 at best, 20 mm off on the boards' edges. Searched again
+// with either polarity (S 0.99 at its box), it is found.
+TEST(PositionOnSimulatedCell, ABoxAloneDarkerThanItsGroundIsSearchedWithEitherPolarity) {
+  EXPECT_EQ(scenesSucceeding(3434, {165}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
