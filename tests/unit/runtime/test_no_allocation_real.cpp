@@ -135,7 +135,7 @@ TEST(PV_NOALLOC_SUITE, DepalletizingScenesAllocateNothingOnceWarm) {
   const double scenes = kScenes * kPasses;
   long inOpenCv = 0;
   const std::string allowed[] = {"pv::RectifiedMatcher::compute", "pv::RangeStage::rectify",
-                                 "pv::PositionStage::prepareView", "pv::ExtractStage::resolveLayer",
+                                 "pv::PositionStage::makeView", "pv::ExtractStage::resolveLayer",
                                  "pv::ExtractStage::extractResidual"};
   std::printf("steady-state allocations per scene (%dx%d, %d scenes counted, %ld in all):\n", so.rig.imageSize.width,
               so.rig.imageSize.height, kScenes * kPasses, n);
