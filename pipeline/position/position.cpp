@@ -32,6 +32,10 @@ constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
 constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
+// ... or, with one side between kTrialSideSupport and that, measured from kTrialStartDeg
+// either way of S's angle.
+constexpr double kTrialSideSupport = 0.2;
+constexpr double kTrialStartDeg = 0.3;
 // A candidate whose silhouette outline lies on the layer boundary in the range image almost
 // all round is a box standing alone on its layer: no neighbour's edge lies beside its sides
 // (a neighbour a gap away may take a little of the outline).
@@ -520,7 +524,8 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
   if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
-      !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides))
+      !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides) &&
+      !fromTrialStarts(pose, m, cp, w, sides))
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
@@ -580,6 +585,36 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
   const bool supported = *std::min_element(again.support.begin(), again.support.end()) >= kMinSideSupport;
   if (supported) sides = again;
   return supported || !isolated;
+}
+
+// A face whose measurement leaves one side with part of its edge (kTrialSideSupport up to
+// kMinSideSupport) and every other side on one: where the caliper's measurement ends depends
+// on the angle it starts from (which peaks pair, where its turns go), and S's angle is only
+// good to a degree. Measured again from kTrialStartDeg either way of S's angle, the first
+// measurement whose every side has support becomes `sides`. (The pairing alone is tried
+// first: most faces that get here are not boxes, and the whole measurement with its turns
+// costs ten times as much.)
+bool PositionStage::fromTrialStarts(const contour::Pose2& pose, const ModelConfig& m,
+                                    const position::CaliperParams& cp, Worker& w,
+                                    position::CaliperResult& sides) const {
+  int weak = 0;
+  for (const double s : sides.support)
+    if (s < kMinSideSupport && (s < kTrialSideSupport || ++weak > 1)) return false;
+  const double wPx = m.sizeMm[0] / top_.pxMm, hPx = m.sizeMm[1] / top_.pxMm;
+  auto supported = [](const position::CaliperResult& r) {
+    return *std::min_element(r.support.begin(), r.support.end()) >= kMinSideSupport;
+  };
+  for (const double turn : {kTrialStartDeg, -kTrialStartDeg}) {
+    contour::Pose2 at = pose;
+    at.angleDeg += turn;
+    if (!supported(position::measureAtAngle(gx_, gy_, at, wPx, hPx, cp, w.caliper))) continue;
+    const position::CaliperResult t = position::measureRectangle(gx_, gy_, at, wPx, hPx, cp, w.caliper);
+    if (supported(t)) {
+      sides = t;
+      return true;
+    }
+  }
+  return false;
 }
 
 // The offset of side k's step from its line in `r` (pipeline/position/plane_step.h): the mean

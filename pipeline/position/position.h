@@ -96,6 +96,8 @@ class PositionStage {
   double weight(const Detection& d) const;
   bool eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                       position::CaliperResult& sides, bool isolated) const;
+  bool fromTrialStarts(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+                       position::CaliperResult& sides) const;
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
                   std::array<double, position::kStepSegments>* parts = nullptr, bool mayDrift = false) const;

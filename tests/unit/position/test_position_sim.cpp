@@ -249,6 +249,13 @@ TEST(PositionOnSimulatedCell, ABoxAloneDarkerThanItsGroundIsSearchedWithEitherPo
   EXPECT_EQ(scenesSucceeding(3434, {165}), 1);
 }
 
+// A box on a pallet's boards whose face S put 0.9 degrees off: measured from there, the
+// caliper turned it 1.4 degrees further off and one side kept 0.23 of its edge. Measured from
+// 0.3 degrees back, every side has its edge, and the steps turn the face onto its box.
+TEST(PositionOnSimulatedCell, AFaceWithOneSidePartlyOnItsEdgeIsMeasuredFromNearbyAngles) {
+  EXPECT_EQ(scenesSucceeding(1212, {451}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
