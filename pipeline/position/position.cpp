@@ -363,10 +363,10 @@ void PositionStage::makeView(double z, const double lo[2], const double hi[2]) {
   top_.size = cv::Size(std::clamp(static_cast<int>((hi[0] - lo[0]) / top_.pxMm) + 1, 16, 4096),
                        std::clamp(static_cast<int>((hi[1] - lo[1]) / top_.pxMm) + 1, 16, 4096));
   const cv::Size vs = top_.size, cs(vs.width / 2, vs.height / 2);
-  cv::Mat* views[] = {&mapx_, &mapy_, &view_,  &gx_,       &gy_,         &codes_,  &dilated_,
-                      &coarse_, &cgx_,  &cgy_, &ccodes_, &cdilated_, &cresponses_, &ceither_};
+  cv::Mat* views[] = {&mapx_, &mapy_, &view_, &gx_, &gy_, &codes_, &dilated_, &coarse_, &cgx_, &cgy_, &ccodes_,
+                      &cdilated_, &cresponses_, &ceither_};
   const int types[] = {CV_32F, CV_32F, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U,
-                       CV_8U,  CV_32F, CV_32F, CV_8U, CV_8U, CV_8U, CV_8U};
+                       CV_8U, CV_32F, CV_32F, CV_8U, CV_8U, CV_8U, CV_8U};
   for (int i = 0; i < 14; ++i)
     *views[i] = grownView(viewStores_[static_cast<size_t>(i)], i < 7 ? vs : i < 12 ? cs : cv::Size(cs.width, 8 * cs.height),
                           types[i]);
