@@ -104,6 +104,11 @@ double faceDiagonal(const ModelConfig& m) { return std::hypot(m.sizeMm[0], m.siz
 
 bool isolatedInRange(const Candidate& c) { return c.score >= kIsolatedBoundary && c.inside >= kIsolatedInside; }
 
+// Every side of the measurement is an edge along kMinSideSupport of its length at least.
+bool everySideSupported(const position::CaliperResult& r) {
+  return *std::min_element(r.support.begin(), r.support.end()) >= kMinSideSupport;
+}
+
 // The least-squares line through a side's parts' steps (offset against part index), leaving
 // part `out` out (-1: none): the slope in pixels per part, the line's offset at the side's
 // middle, the largest distance of a part from it and the parts' spread (the sum of their
@@ -523,8 +528,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   position::CaliperResult sides =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
   // Every side of a true face is an edge along a good part of its length.
-  if (*std::min_element(sides.support.begin(), sides.support.end()) < kMinSideSupport &&
-      !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides) &&
+  if (!everySideSupported(sides) && !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides) &&
       !fromTrialStarts(pose, m, cp, w, sides))
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
@@ -582,7 +586,7 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
   either.ignorePolarity = true;
   const position::CaliperResult again =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
-  const bool supported = *std::min_element(again.support.begin(), again.support.end()) >= kMinSideSupport;
+  const bool supported = everySideSupported(again);
   if (supported) sides = again;
   return supported || !isolated;
 }
@@ -601,15 +605,12 @@ bool PositionStage::fromTrialStarts(const contour::Pose2& pose, const ModelConfi
   for (const double s : sides.support)
     if (s < kMinSideSupport && (s < kTrialSideSupport || ++weak > 1)) return false;
   const double wPx = m.sizeMm[0] / top_.pxMm, hPx = m.sizeMm[1] / top_.pxMm;
-  auto supported = [](const position::CaliperResult& r) {
-    return *std::min_element(r.support.begin(), r.support.end()) >= kMinSideSupport;
-  };
   for (const double turn : {kTrialStartDeg, -kTrialStartDeg}) {
     contour::Pose2 at = pose;
     at.angleDeg += turn;
-    if (!supported(position::measureAtAngle(gx_, gy_, at, wPx, hPx, cp, w.caliper))) continue;
+    if (!everySideSupported(position::measureAtAngle(gx_, gy_, at, wPx, hPx, cp, w.caliper))) continue;
     const position::CaliperResult t = position::measureRectangle(gx_, gy_, at, wPx, hPx, cp, w.caliper);
-    if (supported(t)) {
+    if (everySideSupported(t)) {
       sides = t;
       return true;
     }
@@ -954,7 +955,7 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
   near.rangePx = kNearStepPx;
   position::CaliperResult t = sides;
   auto paired = [](const position::CaliperResult& c) {
-    return c.measured[0] && c.measured[1] && *std::min_element(c.support.begin(), c.support.end()) >= kMinSideSupport;
+    return c.measured[0] && c.measured[1] && everySideSupported(c);
   };
   for (int pass = 0; pass < kStepTurnPasses; ++pass) {
     contour::Pose2 at = t.pose;
