@@ -17,6 +17,13 @@ constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate,
 constexpr double kRepeatDeg = 20;         // and this similar in angle repeats it
 constexpr double kProposalOverlap = 0.6;  // share of a proposal that may overlap found faces ...
 constexpr double kSolidScore = 0.95;      // ... of at least this positioning score
+// A face that lost to a face offset from it by half a box: they overlap by more than
+// kClashShare of the face, their angles differ by kOffsetParallelDeg at most, and the offset
+// lies along one of its axes, between kHalfOffsetMin and kHalfOffsetMax of its size there
+// and within kOffsetAcross of its size across.
+constexpr double kClashShare = 0.2;
+constexpr double kOffsetParallelDeg = 3;
+constexpr double kHalfOffsetMin = 0.3, kHalfOffsetMax = 0.7, kOffsetAcross = 0.15;
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -164,15 +171,31 @@ Expected<void> Detector::positionRounds(ExtractStage& extract, const cv::Mat& gr
 }
 
 // Proposes the faces that would lie next to each confirmed one (on each side, in both
-// orientations, flush with either end or centred) where the layer mask has room for them.
+// orientations, flush with either end or centred) where the layer mask has room for them, and
+// the face beyond each face that lost to one offset from it by half a box (below).
 void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<Detection>& objects,
-                                 std::vector<Candidate>& out) {
+                                 const std::vector<Detection>& displaced, std::vector<Candidate>& out) {
   out.clear();
   const extract::GridSpec& grid = extract.grid();
   const cv::Mat& mask = extract.layerMask();
   if (mask.empty()) return;
   found_.clear();
   for (const Detection& d : objects) found_.push_back(faceOf(d));
+  auto propose = [&](Candidate n) {
+    const ModelConfig& m = models_[n.modelIndex];
+    const cv::Point2d at = grid.toCell(n.x, n.y);
+    if (extract::insideFraction(mask, at.x, at.y, n.rz, m.sizeMm[0] / grid.cellMm, m.sizeMm[1] / grid.cellMm) <
+        kNeighbourInside)
+      return;
+    // A candidate tried before settles a proposal only if the proposal lies well inside its
+    // search window; a found face or another proposal settles a wider circle.
+    const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
+    if (repeats(n, found_, wide, kRepeatDeg) || repeats(n, out, wide, kRepeatDeg) ||
+        repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
+      return;
+    n.z = extract.measureHeight(n);  // its own height, not its neighbour's
+    out.push_back(n);
+  };
   for (const Candidate& f : found_) {
     const ModelConfig& m = models_[f.modelIndex];
     const double a = m.sizeMm[0] / 2, b = m.sizeMm[1] / 2;
@@ -193,27 +216,58 @@ void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<
           n.x = f.x + lx * c - ly * s;
           n.y = f.y + lx * s + ly * c;
           n.rz = wrapAngleDeg(f.rz + (turn ? 90.0 : 0.0), m.symmetryDeg());
-          const cv::Point2d at = grid.toCell(n.x, n.y);
-          if (extract::insideFraction(mask, at.x, at.y, n.rz, m.sizeMm[0] / grid.cellMm, m.sizeMm[1] / grid.cellMm) <
-              kNeighbourInside)
-            continue;
-          // A candidate tried before settles a proposal only if the proposal lies well inside
-          // its search window; a found face or another proposal settles a wider circle.
-          const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
-          if (repeats(n, found_, wide, kRepeatDeg) || repeats(n, out, wide, kRepeatDeg) ||
-              repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
-            continue;
-          n.z = extract.measureHeight(n);  // its own height, not its neighbour's
-          out.push_back(n);
+          propose(n);
         }
       }
+    }
+  }
+  // A face offset by half a box from two true faces has its sides on their flap seams and
+  // the gap between them on its centre line, and may score higher than either. When the
+  // extraction put the far one's candidate off (the end of a row, where the range image
+  // reaches beyond the boxes), nothing proposes it: the near one lost to the offset face, and
+  // the offset face's neighbour there lies beyond the layer. The face beyond the one that lost,
+  // on the offset face's side, is that far box; with it the two replace the offset face
+  // (PositionStage::keepBest). Only for a face that lost to one face alone, of its model and
+  // angle, offset from it along one axis by about half the face.
+  for (const Detection& dd : displaced) {
+    const Candidate d = faceOf(dd);
+    const ModelConfig& m = models_[d.modelIndex];
+    cv::Point2f a[4], b[4];
+    extract::rectangleCorners(d.x, d.y, d.rz, m.sizeMm[0], m.sizeMm[1], a);
+    const Candidate* winner = nullptr;
+    int clashing = 0;
+    for (const Candidate& f : found_) {
+      const ModelConfig& mf = models_[f.modelIndex];
+      extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
+      if (extract::overlapArea(a, b) > kClashShare * std::min(m.sizeMm[0] * m.sizeMm[1], mf.sizeMm[0] * mf.sizeMm[1])) {
+        ++clashing;
+        winner = &f;
+      }
+    }
+    if (clashing != 1 || winner->modelIndex != d.modelIndex ||
+        angleDiffDeg(winner->rz, d.rz, m.symmetryDeg()) > kOffsetParallelDeg)
+      continue;
+    const double t = deg2rad(d.rz), c = std::cos(t), s = std::sin(t);
+    const double u = (winner->x - d.x) * c + (winner->y - d.y) * s;   // along d's x
+    const double v = -(winner->x - d.x) * s + (winner->y - d.y) * c;  // along d's y
+    for (int axis = 0; axis < 2; ++axis) {
+      const double along = axis == 0 ? u : v, across = axis == 0 ? v : u;
+      const double size = m.sizeMm[axis], other = m.sizeMm[1 - axis];
+      if (std::abs(along) < kHalfOffsetMin * size || std::abs(along) > kHalfOffsetMax * size ||
+          std::abs(across) > kOffsetAcross * other)
+        continue;
+      const double reach = std::copysign(size + kNeighbourGapMm, along);
+      Candidate n = d;
+      n.x = d.x + (axis == 0 ? reach * c : -reach * s);
+      n.y = d.y + (axis == 0 ? reach * s : reach * c);
+      propose(n);
     }
   }
 }
 
 Expected<void> Detector::growFromNeighbours(const ExtractStage& extract, const cv::Mat& gray, SceneResult& result) {
   for (int round = 0; round < kGrowRounds && !result.objects.empty(); ++round) {
-    proposeNeighbours(extract, result.objects, candidates_);
+    proposeNeighbours(extract, result.objects, position_.displaced(), candidates_);
     if (candidates_.empty()) break;
     tried_.insert(tried_.end(), candidates_.begin(), candidates_.end());
     result.candidates += static_cast<int>(candidates_.size());

@@ -78,7 +78,7 @@ class Detector {
   // neighbour proposals on the layer `extract` holds.
   Expected<void> positionRounds(ExtractStage& extract, const cv::Mat& gray, SceneResult& result);
   void proposeNeighbours(const ExtractStage& extract, const std::vector<Detection>& objects,
-                         std::vector<Candidate>& out);
+                         const std::vector<Detection>& displaced, std::vector<Candidate>& out);
   Expected<void> growFromNeighbours(const ExtractStage& extract, const cv::Mat& gray, SceneResult& result);
   RangeStage range_;
   ExtractStage extract_;       // recognize()'s, and the extraction thread's

@@ -67,6 +67,10 @@ class PositionStage {
   // layer), within a layer by descending x + y, ties by descending x.
   void orderForPicking(std::vector<Detection>& objects) const;
 
+  // The true faces of this scene that lost to better ones where they clash (after the last
+  // position() or positionMore()); they compete again in the next positionMore().
+  const std::vector<Detection>& displaced() const { return displaced_; }
+
   // The top view of the last layer searched, for tests and overlays.
   const cv::Mat& lastView() const { return view_; }
 

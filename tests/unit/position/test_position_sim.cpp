@@ -256,6 +256,15 @@ TEST(PositionOnSimulatedCell, AFaceWithOneSidePartlyOnItsEdgeIsMeasuredFromNearb
   EXPECT_EQ(scenesSucceeding(1212, {451}), 1);
 }
 
+// A row of three boxes pressed together at a layer's edge: the extraction put the last box's
+// candidate 34-39 mm off (the range image reaches beyond the row's end), and a face offset by
+// half a box, its sides on the two boxes' flap seams, beat the middle box (S 0.92 against
+// 0.85; 0.99 against 0.97). The face beyond the one that lost is proposed, found, and the two
+// replace the offset face.
+TEST(PositionOnSimulatedCell, TheFaceBeyondOneThatLostToAnOffsetFaceIsProposed) {
+  EXPECT_EQ(scenesSucceeding(1717, {151}) + scenesSucceeding(1357, {256}), 2);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
