@@ -680,6 +680,17 @@ double PositionStage::deepStep(const Candidate& cand, const position::CaliperRes
   return sideStep(cand, in, k, deep, nullptr, true) - centre;
 }
 
+// The step of side k of `r` searched as far either way of `expected` (an outward offset of
+// its line: where the model's size puts it, the opposite side having moved onto its step) as
+// the search around its line reaches; NaN if none. A face put off along its axis by the
+// width of a rim beside it has the step of the side on the rim further in than that search.
+double PositionStage::pairedStep(const Candidate& cand, const position::CaliperResult& r, int k,
+                                 double expected) const {
+  position::CaliperResult at = r;
+  setAxis(at, k % 2, k < 2 ? expected : 0, k < 2 ? 0 : expected);
+  return sideStep(cand, at, k, stepParams_) + expected;
+}
+
 // Whether moving the sides of `axis` of `r` out by x (side `axis`) and y (the opposite one)
 // gives a face of the model's size, as the caliper pairs edges (pipeline/position/sides.h).
 bool PositionStage::sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
@@ -778,6 +789,7 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
         if (++steps > kMaxStepSides) return false;
         step[other] = true;
         into = sideStep(cand, r, other, stepParams_);
+        if (!std::isfinite(into)) into = pairedStep(cand, r, other, -(step[a] ? pa : pb));
         if (!std::isfinite(into)) return false;
       }
     }

@@ -112,6 +112,7 @@ class PositionStage {
                 const position::CaliperParams& cp) const;
   bool rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const;
   double deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const;
+  double pairedStep(const Candidate& cand, const position::CaliperResult& r, int k, double expected) const;
   double edgeForPair(const position::CaliperResult& r, int k, double known, int model,
                      const position::CaliperParams& cp, Worker& w) const;
   static void setAxis(position::CaliperResult& r, int axis, double pa, double pb);

@@ -265,6 +265,15 @@ TEST(PositionOnSimulatedCell, TheFaceBeyondOneThatLostToAnOffsetFaceIsProposed) 
   EXPECT_EQ(scenesSucceeding(1717, {151}) + scenesSucceeding(1357, {256}), 2);
 }
 
+// A box whose side lies against the rim of the layer below, which is as bright as the box
+// and ends on the floor: S put the face 17 mm off onto the rim's far edge, and its other side
+// has no edge. That side's step, 10.9 px out, moves the face; its side on the rim has no edge
+// where the model's size puts it, and its own step lies 13.5 px in, beyond the step search
+// around its line. Searched around where the size puts it, the step is found.
+TEST(PositionOnSimulatedCell, TheStepOfASideOnARimIsSearchedWhereTheSizePutsIt) {
+  EXPECT_EQ(scenesSucceeding(2468, {370}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
