@@ -45,6 +45,10 @@ constexpr double kIsolatedInside = 0.9;
 // (pallet boards, a floor marking): its similarity may be this low, and its sides are
 // measured with either polarity when some have no support.
 constexpr double kIsolatedScore = 0.5;
+// A candidate whose outline lies on the layer boundary along most of it (a box at the end of a
+// row, at a pallet's edge) has most of its outline shown by the range image as well; its
+// similarity may be as low as a face alone's.
+constexpr double kOutlinedBoundary = 0.8;
 constexpr double kReversedSideScore = 0.35;    // S of a face with a side of the other polarity ...
 constexpr double kReversedEitherScore = 0.7;   // ... and its S counted with either polarity
 constexpr double kIsolatedEitherScore = 0.7;   // S with either polarity of a face alone, darker than its ground
@@ -461,7 +465,8 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // True/false is decided at the coarse level, where area averaging has halved the noise.
   const double score = peak.s;
   const bool isolated = isolatedInRange(cand);
-  const double minScore = isolated ? std::min(params_.minScore, kIsolatedScore) : params_.minScore;
+  const bool outlined = cand.score >= kOutlinedBoundary && cand.inside >= kIsolatedInside;
+  const double minScore = isolated || outlined ? std::min(params_.minScore, kIsolatedScore) : params_.minScore;
   // A face alone on its layer that is darker than the boards or floor around it along most
   // of its outline has S of its own polarity low, and its peak may lie on the boards' edges:
   // the search is repeated with either polarity, where S must reach kIsolatedEitherScore (a

@@ -274,6 +274,15 @@ TEST(PositionOnSimulatedCell, TheStepOfASideOnARimIsSearchedWhereTheSizePutsIt) 
   EXPECT_EQ(scenesSucceeding(2468, {370}), 1);
 }
 
+// Boxes at the end of a row or a pallet's edge, one side against the layer below or the floor
+// of their brightness and one against a white floor marking: S of their own polarity 0.52-0.59.
+// Their silhouettes' outlines lie on the layer boundary along 0.81-0.82 of them, and from 0.8
+// S may be as low as a face alone's. (8642/920: two boxes side by side, both missed; with the
+// first found, its neighbour's proposal finds the second.)
+TEST(PositionOnSimulatedCell, ABoxMostlyOutlinedByTheRangeImageNeedsTheLowerScore) {
+  EXPECT_EQ(scenesSucceeding(8642, {920, 345}) + scenesSucceeding(9753, {194}), 3);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
