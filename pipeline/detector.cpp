@@ -47,15 +47,19 @@ bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, 
 // they must still be proposed for the positioning to put them in its place (keepBest).
 bool Detector::overlapsFound(const Candidate& c) const {
   const ModelConfig& m = models_[c.modelIndex];
+  for (const Candidate& f : found_)
+    if (f.score >= kSolidScore && overlapMm2(c, f) > kProposalOverlap * m.sizeMm[0] * m.sizeMm[1]) return true;
+  return false;
+}
+
+// The area two faces (their models' top faces at their poses) have in common, mm².
+double Detector::overlapMm2(const Candidate& c, const Candidate& f) const {
+  const ModelConfig& m = models_[c.modelIndex];
+  const ModelConfig& mf = models_[f.modelIndex];
   cv::Point2f a[4], b[4];
   extract::rectangleCorners(c.x, c.y, c.rz, m.sizeMm[0], m.sizeMm[1], a);
-  for (const Candidate& f : found_) {
-    if (f.score < kSolidScore) continue;
-    const ModelConfig& mf = models_[f.modelIndex];
-    extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
-    if (extract::overlapArea(a, b) > kProposalOverlap * m.sizeMm[0] * m.sizeMm[1]) return true;
-  }
-  return false;
+  extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
+  return extract::overlapArea(a, b);
 }
 
 // The face of a detection: the grasp offset taken off again.
@@ -232,14 +236,11 @@ void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<
   for (const Detection& dd : displaced) {
     const Candidate d = faceOf(dd);
     const ModelConfig& m = models_[d.modelIndex];
-    cv::Point2f a[4], b[4];
-    extract::rectangleCorners(d.x, d.y, d.rz, m.sizeMm[0], m.sizeMm[1], a);
     const Candidate* winner = nullptr;
     int clashing = 0;
     for (const Candidate& f : found_) {
       const ModelConfig& mf = models_[f.modelIndex];
-      extract::rectangleCorners(f.x, f.y, f.rz, mf.sizeMm[0], mf.sizeMm[1], b);
-      if (extract::overlapArea(a, b) > kClashShare * std::min(m.sizeMm[0] * m.sizeMm[1], mf.sizeMm[0] * mf.sizeMm[1])) {
+      if (overlapMm2(d, f) > kClashShare * std::min(m.sizeMm[0] * m.sizeMm[1], mf.sizeMm[0] * mf.sizeMm[1])) {
         ++clashing;
         winner = &f;
       }

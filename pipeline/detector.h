@@ -74,6 +74,7 @@ class Detector {
   // Whether a face of c's model lies within radiusMm and deg (under the model's symmetry).
   bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg) const;
   bool overlapsFound(const Candidate& c) const;
+  double overlapMm2(const Candidate& c, const Candidate& f) const;
   // Positioning of the first candidates (in candidates_), then the residual rounds and the
   // neighbour proposals on the layer `extract` holds.
   Expected<void> positionRounds(ExtractStage& extract, const cv::Mat& gray, SceneResult& result);
