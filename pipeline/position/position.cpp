@@ -31,7 +31,7 @@ constexpr double kSeamTurnDeg = 3;      // dividing lines may turn this much (bo
 constexpr int kSeamShiftPx = 4;         // ... and shift this far
 constexpr double kSeamSupport = 0.6;    // share of a dividing line that makes it a seam
 constexpr double kMinSideSupport = 0.35; // share of every side that must be edge
-constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of the other polarity
+constexpr double kReversedSupport = 0.6;  // ... or, for one side, edge of either polarity
 // ... or, with one side between kTrialSideSupport and that, measured from kTrialStartDeg
 // either way of S's angle.
 constexpr double kTrialSideSupport = 0.2;
@@ -46,9 +46,9 @@ constexpr double kIsolatedInside = 0.9;
 // measured with either polarity when some have no support.
 constexpr double kIsolatedScore = 0.5;
 // A candidate whose outline lies on the layer boundary along most of it (a box at the end of a
-// row, at a pallet's edge) has most of its outline shown by the range image as well; its
-// similarity may be as low as a face alone's.
-constexpr double kOutlinedBoundary = 0.8;
+// row, at a pallet's edge, beside one neighbour) has most of its outline shown by the range
+// image as well; its similarity may be as low as a face alone's.
+constexpr double kOutlinedBoundary = 0.7;
 constexpr double kReversedSideScore = 0.35;    // S of a face with a side of the other polarity ...
 constexpr double kReversedEitherScore = 0.7;   // ... and its S counted with either polarity
 constexpr double kIsolatedEitherScore = 0.7;   // S with either polarity of a face alone, darker than its ground
@@ -561,20 +561,30 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   bool onItsBox = isolated && dots_.valid();
   for (int k = 0; k < 4 && onItsBox; ++k) onItsBox = !rimOffPlane(cand, sides, k);
   if (isSplit(cand.modelIndex, pose) || (!onItsBox && crossesSeam(cand.modelIndex, pose))) return false;
-  toDetection(cand, pose, score, out);
+  // The face's score: S where it was measured, when that is above S's peak (a candidate far
+  // off its box has the peak at the edge of its window, and the sides moved the face beyond
+  // it).
+  contour::placeTemplate(w.coarseTmpl, pose.angleDeg, 1.0, w.placed);
+  const double measured = contour::similarityRef(cdilated_, rule_, w.placed, static_cast<int>(std::floor(pose.x / 2)),
+                                                 static_cast<int>(std::floor(pose.y / 2))) /
+                          static_cast<double>(w.coarseTmpl.size());
+  toDetection(cand, pose, std::max(score, measured), out);
   return true;
 }
 
 // A face beside something brighter than itself (a white floor marking, light wrapping) has
 // that side's edge of the other polarity. When it is the only side without support and holds
-// such an edge along most of its length, or when the face stands alone on its layer
-// (`isolated`: no neighbour's edge of the other polarity lies beside it), the face is measured
-// again with either polarity, and `sides` becomes that measurement. Whether the face passes:
-// for a face alone, whether every side of the new measurement has support; otherwise, if the
-// new measurement leaves a side unsupported, `sides` stays the first one.
+// an edge of either polarity along most of its length (a marking may cover part of it), or
+// when the face stands alone on its layer (`isolated`: no neighbour's edge of the other
+// polarity lies beside it), the face is measured again with either polarity, and `sides`
+// becomes that measurement. Whether the face passes: for a face alone, whether every side of
+// the new measurement has support; otherwise, if the new measurement leaves a side
+// unsupported, `sides` stays the first one.
 bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig& m, const position::CaliperParams& cp,
                                    Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (cp.ignorePolarity) return false;
+  position::CaliperParams either = cp;
+  either.ignorePolarity = true;
   if (!isolated) {
     int weak = -1;
     for (int k = 0; k < 4; ++k)
@@ -582,13 +592,10 @@ bool PositionStage::eitherPolarity(const contour::Pose2& pose, const ModelConfig
         if (weak >= 0) return false;
         weak = k;
       }
-    position::CaliperParams reversed = cp;
-    reversed.brightFace = !cp.brightFace;
-    if (position::sideSupport(gx_, gy_, sides.pose, sides.width, sides.height, weak, 0.0, reversed) < kReversedSupport)
+    // Beside a floor marking that covers part of the side, the rest of it has its own polarity.
+    if (position::sideSupport(gx_, gy_, sides.pose, sides.width, sides.height, weak, 0.0, either) < kReversedSupport)
       return false;
   }
-  position::CaliperParams either = cp;
-  either.ignorePolarity = true;
   const position::CaliperResult again =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
   const bool supported = everySideSupported(again);

@@ -3,7 +3,11 @@
 // the handling tolerance (5 mm, 1 degree, z 5 mm) and no other box is.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <memory>
+#include <optional>
+#include <vector>
 
 #include "config/cell_config.h"
 #include "pipeline/detector.h"
@@ -28,29 +32,50 @@ namespace {
   return r;
 }
 
+// The simulator of a seed, the cell.yaml it writes and a detector for the cell's first job;
+// `detector` is null when any of them could not be made (the test has failed then).
+struct SimulatedCell {
+  explicit SimulatedCell(std::uint64_t seed) {
+    sim::SimulatorOptions o;
+    o.seed = seed;
+    auto s = sim::CellSimulator::create(o);
+    EXPECT_TRUE(s) << s.error().describe();
+    if (!s) return;
+    sim.emplace(std::move(*s));
+    auto c = parseCellConfig(sim->cellYaml(), "cell.yaml");
+    EXPECT_TRUE(c) << c.error().describe();
+    if (!c) return;
+    cell.emplace(std::move(*c));
+    auto d = Detector::create(*cell, sim->calibration(), cell->jobs.front());
+    EXPECT_TRUE(d) << d.error().describe();
+    if (d) detector = std::move(*d);
+  }
+  std::optional<sim::CellSimulator> sim;
+  std::optional<CellConfig> cell;
+  std::unique_ptr<Detector> detector;
+};
+
+// What the detector finds in scene `index`; its truth in `truth` when asked for.
+std::vector<Detection> detectScene(SimulatedCell& cell, int index, std::vector<TruthObject>* truth = nullptr) {
+  if (!cell.detector) return {};
+  const SceneBundle b = cell.sim->render(index);
+  EXPECT_TRUE(b.truth);
+  if (truth && b.truth) *truth = *b.truth;
+  auto result = cell.detector->detect(b.left, b.right, b.gray);
+  EXPECT_TRUE(result) << result.error().describe();
+  return result ? result->objects : std::vector<Detection>{};
+}
+
 // How many of the scenes succeed; each failure is printed. (The scenes are ones that once
 // failed, so they lie near the tolerance: another CPU's OpenCV kernels may move one across.)
 int scenesSucceeding(std::uint64_t seed, const std::vector<int>& scenes) {
-  sim::SimulatorOptions o;
-  o.seed = seed;
-  auto sim = sim::CellSimulator::create(o);
-  EXPECT_TRUE(sim) << sim.error().describe();
-  if (!sim) return 0;
-  auto cell = parseCellConfig(sim->cellYaml(), "cell.yaml");
-  EXPECT_TRUE(cell) << cell.error().describe();
-  if (!cell) return 0;
-  auto detector = Detector::create(*cell, sim->calibration(), cell->jobs.front());
-  EXPECT_TRUE(detector) << detector.error().describe();
-  if (!detector) return 0;
+  SimulatedCell cell(seed);
+  if (!cell.detector) return 0;
   int ok = 0;
   for (int index : scenes) {
-    const SceneBundle b = sim->render(index);
-    EXPECT_TRUE(b.truth);
-    if (!b.truth) continue;
-    auto result = (*detector)->detect(b.left, b.right, b.gray);
-    EXPECT_TRUE(result) << result.error().describe();
-    if (!result) continue;
-    const ::testing::AssertionResult r = sceneSucceeds(*b.truth, result->objects, cell->models);
+    std::vector<TruthObject> truth;
+    const std::vector<Detection> found = detectScene(cell, index, &truth);
+    const ::testing::AssertionResult r = sceneSucceeds(truth, found, cell.cell->models);
     if (r)
       ++ok;
     else
@@ -276,11 +301,33 @@ TEST(PositionOnSimulatedCell, TheStepOfASideOnARimIsSearchedWhereTheSizePutsIt) 
 
 // Boxes at the end of a row or a pallet's edge, one side against the layer below or the floor
 // of their brightness and one against a white floor marking: S of their own polarity 0.52-0.59.
-// Their silhouettes' outlines lie on the layer boundary along 0.81-0.82 of them, and from 0.8
+// Their silhouettes' outlines lie on the layer boundary along 0.71-0.82 of them, and from 0.7
 // S may be as low as a face alone's. (8642/920: two boxes side by side, both missed; with the
-// first found, its neighbour's proposal finds the second.)
+// first found, its neighbour's proposal finds the second. 8642/846: a box beside its
+// neighbour, two sides against the layer below, outline 0.71, S 0.59.)
 TEST(PositionOnSimulatedCell, ABoxMostlyOutlinedByTheRangeImageNeedsTheLowerScore) {
-  EXPECT_EQ(scenesSucceeding(8642, {920, 345}) + scenesSucceeding(9753, {194}), 3);
+  EXPECT_EQ(scenesSucceeding(8642, {920, 345, 846}) + scenesSucceeding(9753, {194}), 4);
+}
+
+// A box600 with one side against a white floor marking that covers only part of it: that side
+// has its own polarity's edge along 0.12 of it and the other polarity's along 0.57, and the
+// marking's saturated dots give no step. Counted with either polarity the side is on an edge
+// along 0.65 of it, and the face is measured with either polarity.
+TEST(PositionOnSimulatedCell, ASidePartlyBesideSomethingBrighterHasItsEdgeOfEitherPolarity) {
+  EXPECT_EQ(scenesSucceeding(1357, {374}), 1);
+}
+
+// A box at the end of a row whose extraction candidate lay 44 mm off: S's peak in the
+// candidate's window was 0.53, at its edge, and the sides moved the face onto its box. Its
+// score is S where it was measured (0.99), not at that peak.
+TEST(PositionOnSimulatedCell, AFaceScoresItsSimilarityWhereItWasMeasured) {
+  const Detection* box = nullptr;
+  SimulatedCell cell(8642);
+  const std::vector<Detection> found = detectScene(cell, 404);
+  for (const Detection& d : found)
+    if (std::hypot(d.x - 475.6, d.y - 200.0) < 5) box = &d;
+  ASSERT_NE(box, nullptr) << "no box found at 475.6, 200.0 in scene 404 of seed 8642";
+  EXPECT_GE(box->score, 0.9);
 }
 
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
