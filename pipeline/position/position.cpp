@@ -488,11 +488,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     // polarity on any candidate); the sides at full resolution and the steps decide (on
     // boards, a side without an edge of either polarity may be on its step, as on any face).
     if (rule_.ignorePolarity || score < kReversedSideScore) return false;
-    contour::placeTemplate(w.coarseTmpl, peak.angle, 1.0, w.placed);
-    const contour::MatchRule either{rule_.codeTolerance, true};
-    if (contour::similarityRef(cdilated_, either, w.placed, peak.at.x, peak.at.y) <
-        kReversedEitherScore * static_cast<double>(w.coarseTmpl.size()))
-      return false;
+    if (coarseSimilarity(w, {rule_.codeTolerance, true}, peak.angle, peak.at) < kReversedEitherScore) return false;
   }
   const double bestAngle = peak.angle;
   const cv::Point bestAt = peak.at;
@@ -564,12 +560,15 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // The face's score: S where it was measured, when that is above S's peak (a candidate far
   // off its box has the peak at the edge of its window, and the sides moved the face beyond
   // it).
-  contour::placeTemplate(w.coarseTmpl, pose.angleDeg, 1.0, w.placed);
-  const double measured = contour::similarityRef(cdilated_, rule_, w.placed, static_cast<int>(std::floor(pose.x / 2)),
-                                                 static_cast<int>(std::floor(pose.y / 2))) /
-                          static_cast<double>(w.coarseTmpl.size());
-  toDetection(cand, pose, std::max(score, measured), out);
+  const cv::Point coarseAt(static_cast<int>(std::floor(pose.x / 2)), static_cast<int>(std::floor(pose.y / 2)));
+  toDetection(cand, pose, std::max(score, coarseSimilarity(w, rule_, pose.angleDeg, coarseAt)), out);
   return true;
+}
+
+// S of the coarse template turned by angleDeg at half-resolution pixel `at`, counted by `rule`.
+double PositionStage::coarseSimilarity(Worker& w, const contour::MatchRule& rule, double angleDeg, cv::Point at) const {
+  contour::placeTemplate(w.coarseTmpl, angleDeg, 1.0, w.placed);
+  return contour::similarityRef(cdilated_, rule, w.placed, at.x, at.y) / static_cast<double>(w.coarseTmpl.size());
 }
 
 // A face beside something brighter than itself (a white floor marking, light wrapping) has

@@ -92,6 +92,7 @@ class PositionStage {
   class GroupLoop;
   void positionGroup();
   bool positionOne(Worker& w, const Candidate& c, Detection& out) const;
+  double coarseSimilarity(Worker& w, const contour::MatchRule& rule, double angleDeg, cv::Point at) const;
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
   void keepBest(std::vector<Detection>& objects, std::vector<Detection>& kept);
