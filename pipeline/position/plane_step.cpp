@@ -79,6 +79,34 @@ double firstStep(const double* ncc, const bool* valid, int count, int n, const S
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+// The end of the plane's run in one part's correlation profile (see sideStepLine); NaN
+// without one. Offsets are computed on demand, as in firstStep.
+template <class Ensure>
+double runEnd(const double* ncc, const bool* valid, int count, int n, const StepParams& p, Ensure&& ensure) {
+  const int innerNeed = std::max(1, static_cast<int>(std::ceil(p.innerPx / p.stepPx)));
+  const int confirm = std::max(1, static_cast<int>(std::lround(kRunEndConfirmPx / p.stepPx)));
+  int run = 0;
+  for (int i = 0; i < count; ++i) {
+    ensure(i);
+    if (!valid[i]) return std::numeric_limits<double>::quiet_NaN();
+    if (ncc[i] >= p.onPlane) {
+      ++run;
+      continue;
+    }
+    if (run >= innerNeed) {
+      const int last = std::min(count - 1, i + confirm);
+      ensure(last);
+      for (int k = i; k <= last && valid[k]; ++k)
+        if (ncc[k] < p.offPlane) {
+          const double t = (ncc[i - 1] - p.onPlane) / (ncc[i - 1] - ncc[i]);  // ncc[i - 1] >= onPlane
+          return (i - 1 - n + t) * p.stepPx;
+        }
+    }
+    run = 0;
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 // One sample's line of offsets in both images: its first point and the step per offset.
 struct SampleLine {
   float lx, ly, ldx, ldy, rx, ry, rdx, rdy;
@@ -112,8 +140,8 @@ class SideFrame {
   // The sample lines of one part over outward offsets from..to, in `count` - 1 equal steps.
   // Projected at both ends and linear between them: over a few dozen pixels the plane's
   // homography and the lens distortion bend the line by far less than a hundredth of a pixel.
-  int partLines(int part, double from, double to, int count, SampleLine* lines) const {
-    const int first = part * samples_ / kStepSegments, last = (part + 1) * samples_ / kStepSegments;
+  int partLines(int part, double from, double to, int count, SampleLine* lines, int parts = kStepSegments) const {
+    const int first = part * samples_ / parts, last = (part + 1) * samples_ / parts;
     const int m = std::min(kMaxPartSamples, last - first);
     const double steps = std::max(1, count - 1);
     for (int k = 0; k < m; ++k) {
@@ -141,6 +169,8 @@ class SideFrame {
     }
     return out;
   }
+
+  double usable() const { return usable_; }
 
  private:
   void project(double along, double off, cv::Point2d& pl, cv::Point2d& pr) const {
@@ -205,6 +235,80 @@ std::array<double, kStepSegments> sideCorrelation(const DotPair& pair, const Top
     const LineSums sums = frame.sums(lines, m, 0);
     if (enough(sums, m) && sums.textured()) out[static_cast<size_t>(part)] = sums.ncc();
   }
+  return out;
+}
+
+StepLine sideStepLine(const DotPair& pair, const TopView& view, double z, const contour::Pose2& pose, double w,
+                      double h, int side, const StepParams& p) {
+  StepLine out;
+  if (!pair.valid()) return out;
+  const int n = std::min((kMaxOffsets - 1) / 2, static_cast<int>(std::lround(p.rangePx / p.stepPx)));
+  const int count = 2 * n + 1;
+  const SideFrame frame(pair, view, z, pose, w, h, side, p);
+  double along[kLineParts], at[kLineParts];
+  int found = 0;
+  for (int part = 0; part < kLineParts; ++part) {
+    SampleLine lines[kMaxPartSamples];
+    const int m = frame.partLines(part, -n * p.stepPx, n * p.stepPx, count, lines, kLineParts);
+    double ncc[kMaxOffsets];
+    bool valid[kMaxOffsets];
+    int computed = 0;
+    auto ensure = [&](int upTo) {
+      for (; computed <= upTo; ++computed) {
+        const LineSums sums = frame.sums(lines, m, computed);
+        valid[computed] = enough(sums, m);
+        ncc[computed] = valid[computed] ? sums.ncc() : 0.0;
+      }
+    };
+    const double end = runEnd(ncc, valid, count, n, p, ensure);
+    if (!std::isfinite(end)) continue;
+    along[found] = (part + 0.5) * frame.usable() / kLineParts - frame.usable() / 2;
+    at[found++] = end;
+  }
+  if (found < kLineMinInliers) return out;
+  // The line through two run ends that most others lie on (ties: the least squared residual).
+  bool best[kLineParts] = {};
+  int bestCount = 0;
+  double bestCost = 0;
+  for (int a = 0; a < found; ++a)
+    for (int b = a + 1; b < found; ++b) {
+      const double slope = (at[b] - at[a]) / (along[b] - along[a]);
+      int onLine = 0;
+      double cost = 0;
+      bool in[kLineParts];
+      for (int i = 0; i < found; ++i) {
+        const double r = at[i] - at[a] - slope * (along[i] - along[a]);
+        in[i] = std::abs(r) <= kLineTolerancePx;
+        if (in[i]) {
+          ++onLine;
+          cost += r * r;
+        }
+      }
+      if (onLine > bestCount || (onLine == bestCount && cost < bestCost)) {
+        bestCount = onLine;
+        bestCost = cost;
+        std::copy(in, in + found, best);
+      }
+    }
+  if (bestCount < kLineMinInliers) return out;
+  double ma = 0, mo = 0;
+  for (int i = 0; i < found; ++i)
+    if (best[i]) {
+      ma += along[i];
+      mo += at[i];
+    }
+  ma /= bestCount;
+  mo /= bestCount;
+  double saa = 0, sao = 0;
+  for (int i = 0; i < found; ++i)
+    if (best[i]) {
+      saa += (along[i] - ma) * (along[i] - ma);
+      sao += (along[i] - ma) * (at[i] - mo);
+    }
+  out.inliers = bestCount;
+  out.slope = sao / saa;
+  out.middle = mo - out.slope * ma;
+  out.spread = saa;
   return out;
 }
 

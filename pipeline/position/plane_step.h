@@ -61,4 +61,31 @@ std::array<double, kStepSegments> sideCorrelation(const DotPair& pair, const Top
                                                   const contour::Pose2& pose, double w, double h, int side,
                                                   double offsetPx, const StepParams& params);
 
+// The line along which side k of a face leaves its plane, fitted to the ends of the plane's
+// run in kLineParts parts of the side (finer than sideSteps' parts, and with a milder test).
+// Where a gap floor of the face's brightness shows beside a box turned against its
+// neighbours, the gray image has no edge there, and the caliper's sides follow the
+// neighbour's dark wall beside it; the pair still sees where the face's plane ends. A part's
+// run end is the first offset going outward where the correlation falls below onPlane after
+// at least innerPx at or above it, when it falls below offPlane within kRunEndConfirmPx more
+// (a gradual fall counts: the side's own samples blur the step over a pixel or two, and
+// beyond a narrow wedge of gap the neighbour's top is on the plane again). The line through
+// most of them (at least kLineMinInliers within kLineTolerancePx: print, a label or a corner
+// gives outliers), refitted by least squares on those.
+constexpr int kLineParts = 8;
+constexpr int kLineMinInliers = 5;
+constexpr double kLineTolerancePx = 0.5;
+constexpr double kRunEndConfirmPx = 4;
+
+struct StepLine {
+  int inliers = 0;      // parts on the line; 0: no line
+  double slope = 0;     // outward offset per pixel along the side (along its direction t)
+  double middle = 0;    // outward offset at the side's middle, view pixels
+  double spread = 0;    // sum over the inliers of the squared distance along the side from their mean
+  bool valid() const { return inliers >= kLineMinInliers; }
+};
+
+StepLine sideStepLine(const DotPair& pair, const TopView& view, double z, const contour::Pose2& pose, double w,
+                      double h, int side, const StepParams& params);
+
 }  // namespace pv::position

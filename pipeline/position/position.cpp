@@ -91,6 +91,11 @@ constexpr double kStepTurnAgreeDeg = 1;
 constexpr double kMinStepTurnDeg = 0.7;
 constexpr int kStepTurnPasses = 3;
 constexpr double kStraighterShare = 0.5;
+constexpr double kLineTurnLeftShare = 0.5;  // of a turn by the lines, what they may show after it
+// A side over a gap that the left camera looks down: the tangent of its view across the side.
+// A gap 10 mm wide between boxes 150 mm high shows its floor below 0.067.
+constexpr double kGapViewTan = 0.07;
+constexpr int kMinSidesOverGaps = 2;
 constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
@@ -145,6 +150,66 @@ PartsLine partsLine(const std::array<double, position::kStepSegments>& parts, in
     if (i != out && std::isfinite(parts[i])) l.residual = std::max(l.residual, std::abs(sm + l.slope * (i - tm) - parts[i]));
   return l;
 }
+
+// The turns of a face's sides (degrees, each with its weight: its parts' spread along it)
+// and the one they agree on: at least two sides within kStepTurnAgreeDeg of each other.
+// Where they do not all agree, three that do outvote the fourth, and of three sides two
+// perpendicular ones outvote the third (not two parallel ones: both short sides' steps may
+// drift along a face that lies on its box); of several such choices, the one whose sides
+// agree best. Only `mayOutvote`; NaN otherwise, and where no side of those that agree is
+// `sure` (added so).
+struct SideTurns {
+  double degs[4], levers[4];
+  int side[4], n = 0;
+  bool sure[4];
+  void add(int k, double deg, double lever, bool isSure = true) {
+    degs[n] = deg;
+    levers[n] = lever;
+    sure[n] = isSure;
+    side[n++] = k;
+  }
+  struct Mean {
+    double deg, spread;
+    bool sure;
+  };
+  // The weighted mean of the turns (all but `without`), how far they spread, and whether one
+  // of them is sure.
+  Mean mean(int without) const {
+    double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
+    bool anySure = false;
+    for (int i = 0; i < n; ++i)
+      if (i != without) {
+        sum += degs[i] * levers[i];
+        weight += levers[i];
+        lo = std::min(lo, degs[i]);
+        hi = std::max(hi, degs[i]);
+        anySure = anySure || sure[i];
+      }
+    return {sum / weight, hi - lo, anySure};
+  }
+  double agreed(bool mayOutvote) const {
+    constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+    if (n < 2) return kNone;
+    const Mean all = mean(-1);
+    if (all.spread <= kStepTurnAgreeDeg) return all.sure ? all.deg : kNone;
+    if (!mayOutvote || n < 3) return kNone;
+    double best = kNone, bestSpread = kStepTurnAgreeDeg;
+    for (int out = 0; out < n; ++out) {
+      if (n == 3) {
+        int axes = 0;
+        for (int i = 0; i < 3; ++i)
+          if (i != out) axes |= 1 << (side[i] % 2);
+        if (axes != 3) continue;
+      }
+      const Mean rest = mean(out);
+      if (rest.spread <= bestSpread) {
+        best = rest.sure ? rest.deg : kNone;
+        bestSpread = rest.spread;
+      }
+    }
+    return best;
+  }
+};
 
 // ---- steady state without allocation: the top view's size follows the candidates, so its
 // Mats are views of buffers that only grow (common/grown_view.h); sorts that must be stable
@@ -536,10 +601,12 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
   turnWithSteps(cand, m, cp, w, sides, isolated);
   // The caliper's angle checked by measurements anew around it (sides.h: remeasureTurned); the
-  // new face must agree with its steps.
+  // new face must agree with its steps, and the lines along which the sides leave the face's
+  // plane must not show it turned where they show the face straighter (a face the steps or
+  // the lines turned off its neighbours' edges would be turned back onto them).
   if (position::CaliperResult t = sides;
       position::remeasureTurned(gx_, gy_, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper, t) &&
-      agreesWithSteps(cand, cp, w, t))
+      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, t, sides))
     sides = t;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
@@ -857,17 +924,13 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
 // sideSteps gives them), degrees: the steps of a face turned against its box drift along
 // each side, by the side's length times the turn. Each side whose steps lie on a straight line
 // (at least 3 parts, within kStepLinePx; one part of four may be left out: a neighbour's
-// corner, a shadow) gives a turn, weighted by its parts' spread along it; at least two sides
-// must, within kStepTurnAgreeDeg of each other. Where they do not all agree, three that do
-// outvote the fourth, and of three sides two perpendicular ones outvote the third (not two
-// parallel ones: both short sides' steps may drift along a face that lies on its box); of
-// several such choices, the one whose sides agree best. Only `mayOutvote`: for the first turn
-// of a face, not for the passes after it, whose small turns left to make are below the
-// sides' disagreement. NaN otherwise.
+// corner, a shadow) gives a turn, weighted by its parts' spread along it, and the sides'
+// turns are combined as SideTurns::agreed does. Outvoting only `mayOutvote`: for the first
+// turn of a face, not for the passes after it, whose small turns left to make are below the
+// sides' disagreement. NaN without a turn.
 double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts,
                                   bool mayOutvote) const {
-  double degs[4], levers[4];
-  int side[4], sides = 0;
+  SideTurns turns;
   for (int k = 0; k < 4; ++k) {
     const double length = k % 2 == 0 ? r.height : r.width;
     const double spacing = length * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
@@ -885,43 +948,42 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
     }
     if (lever == 0) continue;
     // Turned by d, a side's offset at distance t along it changes by -t * d.
-    degs[sides] = rad2deg(-std::atan(slope / spacing));
-    levers[sides] = lever;
-    side[sides++] = k;
+    turns.add(k, rad2deg(-std::atan(slope / spacing)), lever);
   }
-  // The weighted mean of the sides' turns (all but side `without`) and how far they spread.
-  auto agreed = [&](int without) {
-    double sum = 0, weight = 0, lo = 1e300, hi = -1e300;
-    for (int i = 0; i < sides; ++i)
-      if (i != without) {
-        sum += degs[i] * levers[i];
-        weight += levers[i];
-        lo = std::min(lo, degs[i]);
-        hi = std::max(hi, degs[i]);
-      }
-    return std::pair{sum / weight, hi - lo};
-  };
-  if (sides < 2) return std::numeric_limits<double>::quiet_NaN();
-  const auto [all, spread] = agreed(-1);
-  if (spread <= kStepTurnAgreeDeg) return all;
-  if (!mayOutvote || sides < 3) return std::numeric_limits<double>::quiet_NaN();
-  // Three sides that agree outvote the fourth; of three, two perpendicular ones the third.
-  // Where more than one may be left out, the rest that agree best.
-  double best = std::numeric_limits<double>::quiet_NaN(), bestSpread = kStepTurnAgreeDeg;
-  for (int out = 0; out < sides; ++out) {
-    if (sides == 3) {
-      int axes = 0;
-      for (int i = 0; i < 3; ++i)
-        if (i != out) axes |= 1 << (side[i] % 2);
-      if (axes != 3) continue;
-    }
-    const auto [rest, restSpread] = agreed(out);
-    if (restSpread <= bestSpread) {
-      best = rest;
-      bestSpread = restSpread;
-    }
+  return turns.agreed(mayOutvote);
+}
+
+// The turn the lines along which a face's sides leave its plane give (plane_step.h:
+// sideStepLine), combined as stepTurnDeg combines the sides' steps; NaN where fewer than two
+// sides have a line or they do not agree. Only for a face near the point below the left
+// camera, with at least kMinSidesOverGaps sides where the camera looks down the gap beside
+// them (across the side, the horizontal distance from that point at most kGapViewTan of the
+// camera's height above the face), and only where one of those sides is among the sides
+// that agree: there a gap's floor shows beyond the side, and nothing else tells the side.
+// Elsewhere a side wall lies beyond a side, its edge is in the gray image, and the lines'
+// slopes are less sure than the caliper (they turned faces there 0.6-1.0 degrees off their
+// boxes).
+double PositionStage::lineTurnDeg(const Candidate& cand, const position::CaliperResult& r, bool mayOutvote) const {
+  static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
+  const double ang = deg2rad(r.pose.angleDeg), c = std::cos(ang), sn = std::sin(ang);
+  const double reach = kGapViewTan * (cam_.centreInRobot.z - cand.z);
+  bool overGap[4];
+  int overGaps = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double ox = kOutX[k] * c - kOutY[k] * sn, oy = kOutX[k] * sn + kOutY[k] * c;
+    const double half = 0.5 * (k % 2 == 0 ? r.width : r.height);
+    const cv::Point2d mid = top_.toRobot(r.pose.x + half * ox, r.pose.y + half * oy);
+    overGap[k] = std::abs((mid.x - cam_.centreInRobot.x) * ox + (mid.y - cam_.centreInRobot.y) * oy) <= reach;
+    overGaps += overGap[k];
   }
-  return best;
+  if (overGaps < kMinSidesOverGaps) return std::numeric_limits<double>::quiet_NaN();
+  SideTurns turns;
+  for (int k = 0; k < 4; ++k) {
+    const position::StepLine line =
+        position::sideStepLine(dots_, top_, cand.z, r.pose, r.width, r.height, k, nearStepParams_);
+    if (line.valid()) turns.add(k, rad2deg(-std::atan(line.slope)), line.spread, overGap[k]);
+  }
+  return turns.agreed(mayOutvote);
 }
 
 namespace {
@@ -968,10 +1030,19 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 // where its own gives no pairs: as eitherPolarity measures it). The new measurement replaces
 // the first when both axes are pairs of the model's size with edges along every side, its
 // steps agree with its sides, and they lie straighter along them than before.
+// Where the steps give no turn, the lines along which the sides leave the face's plane may
+// (lineTurnDeg): at a box near the point below the camera, turned against its neighbours,
+// the wedges of gap beside it show the layer below, of the face's brightness, and no step
+// passes sideSteps' test of a sharp fall. Then the lines decide the passes too, and the new
+// measurement replaces the first only when the lines are straighter along it
+// (linesStraighter); after a turn by the steps, also then (the steps of the turned face may
+// lack the parts to show that they are straighter).
 void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
                                   Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (!dots_.valid()) return;
   double turn = stepTurnDeg(sides, w.steps, true);
+  const bool byLines = !std::isfinite(turn);
+  if (byLines) turn = lineTurnDeg(cand, sides, true);
   if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return;
   const position::FaceSteps before = w.steps;
   position::CaliperParams near = cp;
@@ -992,10 +1063,20 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
     }
     if (!paired(t)) return;
     if (!agreesWithSteps(cand, cp, w, t)) return;
-    turn = stepTurnDeg(t, w.steps, false);
+    turn = byLines ? lineTurnDeg(cand, t, false) : stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
   }
-  if (straighter(before, w.steps)) sides = t;
+  if ((!byLines && straighter(before, w.steps)) || linesStraighter(cand, sides, t)) sides = t;
+}
+
+// Whether the lines along which the sides leave the face's plane (lineTurnDeg) turn
+// `before` by kMinStepTurnDeg or more, and `after` by at most kLineTurnLeftShare of that.
+bool PositionStage::linesStraighter(const Candidate& cand, const position::CaliperResult& before,
+                                    const position::CaliperResult& after) const {
+  const double was = lineTurnDeg(cand, before, true);
+  if (!(std::abs(was) >= kMinStepTurnDeg)) return false;  // NaN too
+  const double is = lineTurnDeg(cand, after, true);
+  return std::isfinite(is) && std::abs(is) <= kLineTurnLeftShare * std::abs(was);
 }
 
 // Support of a straight line segment in the dilated code image: the best fraction of its

@@ -107,6 +107,9 @@ class PositionStage {
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
                   std::array<double, position::kStepSegments>* parts = nullptr, bool mayDrift = false) const;
   double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts, bool mayOutvote) const;
+  double lineTurnDeg(const Candidate& cand, const position::CaliperResult& r, bool mayOutvote) const;
+  bool linesStraighter(const Candidate& cand, const position::CaliperResult& before,
+                       const position::CaliperResult& after) const;
   void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                      position::CaliperResult& sides, bool isolated) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,

@@ -197,6 +197,41 @@ TEST_F(PlaneStep, TheRimInsideASideLiesOnThePlaneAndBeyondItDoesNot) {
   for (double s : sideSteps(*pair_, view, kTopZ, off, w, h, 2, near)) EXPECT_TRUE(std::isnan(s)) << s;
 }
 
+TEST_F(PlaneStep, TheLineOfTheRunEndsLiesOnEachSideAgainstTheLowerSurface) {
+  TopView view;
+  const contour::Pose2 pose = face(view);
+  const StepParams p;
+  for (int side : {1, 2, 3}) {
+    const StepLine line = sideStepLine(*pair_, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), side, p);
+    ASSERT_TRUE(line.valid()) << "side " << side;
+    EXPECT_NEAR(std::atan(line.slope) * 180 / CV_PI, 0.0, 0.2) << "side " << side;
+    EXPECT_NEAR(line.middle, 0.0, 0.75) << "side " << side;
+    EXPECT_GT(line.spread, 0.0);
+  }
+  // Beside the neighbour of its height the plane goes on: no run ends, no line.
+  EXPECT_FALSE(sideStepLine(*pair_, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), 0, p).valid());
+  DotPair none;
+  none.leftCam = pair_->leftCam;
+  none.rightCam = pair_->rightCam;
+  EXPECT_FALSE(sideStepLine(none, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), 1, p).valid());
+}
+
+TEST_F(PlaneStep, TheLinesOfAFaceTurnedAgainstItsBoxGiveTheTurnBack) {
+  // Turned 1.5 degrees about its centre: each side's run ends drift along it, and the line
+  // through them turns the face back by -atan(slope).
+  TopView view;
+  contour::Pose2 pose = face(view);
+  pose.angleDeg += 1.5;
+  StepParams p;
+  p.rangePx = 12;  // the side's ends lie up to 4 px off their steps
+  for (int side : {1, 2, 3}) {
+    const StepLine line = sideStepLine(*pair_, view, kTopZ, pose, px(view, kBoxL), px(view, kBoxW), side, p);
+    ASSERT_TRUE(line.valid()) << "side " << side;
+    EXPECT_NEAR(-std::atan(line.slope) * 180 / CV_PI, -1.5, 0.25) << "side " << side;
+    EXPECT_NEAR(line.middle, 0.0, 0.75) << "side " << side;
+  }
+}
+
 TEST_F(PlaneStep, FlatLinesGiveNoCorrelation) {
   TopView view;
   const contour::Pose2 pose = face(view);

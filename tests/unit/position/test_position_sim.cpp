@@ -330,6 +330,38 @@ TEST(PositionOnSimulatedCell, AFaceScoresItsSimilarityWhereItWasMeasured) {
   EXPECT_GE(box->score, 0.9);
 }
 
+// Boxes near the point below the left camera, turned 1-1.5 degrees against their neighbours:
+// the wedges of gap beside them show the layer below, as bright as the face, and the caliper's
+// sides followed the neighbours' dark walls beyond the wedges. No step there passes
+// sideSteps' test of a sharp fall (the plane's correlation falls over a pixel or two, and
+// beyond a narrow wedge the neighbour's top is on the plane again); the lines through the
+// ends of the plane's run along the sides turn the faces onto their boxes.
+TEST(PositionOnSimulatedCell, ABoxBesideWedgesOfGapBelowTheCameraIsTurnedByItsStepLines) {
+  EXPECT_EQ(scenesSucceeding(3333, {405}) + scenesSucceeding(4444, {862}) + scenesSucceeding(2222, {595}), 3);
+}
+
+// Away from the point below the camera a side wall lies beyond each side, with its edge in the
+// gray image, and the step lines are less sure than the caliper: taken there they turned
+// faces on their boxes 1.0-1.3 degrees off. 1111/148 and 3333/218: faces with fewer than two
+// sides over a gap the camera looks down; 4444/682: a box400 with two such sides, whose turn
+// came from the lines of its two other sides; 5656/628: a face at the point below the camera
+// turned by the lines of its two short sides, kept by its steps' scatter while its lines
+// after the turn had fewer than two sides. Each failed while the lines were taken there.
+TEST(PositionOnSimulatedCell, StepLinesTurnNoFaceWithoutSidesOverGapsThatAgree) {
+  EXPECT_EQ(scenesSucceeding(1111, {148}) + scenesSucceeding(3333, {218}) + scenesSucceeding(4444, {682}) +
+                scenesSucceeding(5656, {628}),
+            4);
+}
+
+// 4545/213: the steps turned a face 1.0 degrees off onto its box, but had too few parts
+// after the turn to show that they lie straighter; the lines along its sides do. 5555/715:
+// the steps turned a face onto its box, and the measurement anew at trial angles
+// (remeasureTurned) turned it back 1 degree onto its neighbours' edges, where the lines
+// show it turned; it stays.
+TEST(PositionOnSimulatedCell, TheStepLinesConfirmATurnAndRefuteATurnBack) {
+  EXPECT_EQ(scenesSucceeding(4545, {213}) + scenesSucceeding(5555, {715}), 2);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
