@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <utility>
 
 namespace pv::position {
 namespace {
@@ -191,6 +192,25 @@ class SideFrame {
 // Whether a part's sums come from enough of its m samples.
 bool enough(const LineSums& s, int m) { return 2 * s.n >= m && s.n >= 4; }
 
+// Part `part` of `parts` of a side: its correlation profile over `count` offsets (-n to n
+// steps), computed on demand, scanned by `scan` (firstStep or runEnd).
+template <class Scan>
+double scanPart(const SideFrame& frame, int part, int parts, int n, int count, const StepParams& p, Scan&& scan) {
+  SampleLine lines[kMaxPartSamples];
+  const int m = frame.partLines(part, -n * p.stepPx, n * p.stepPx, count, lines, parts);
+  double ncc[kMaxOffsets];
+  bool valid[kMaxOffsets];
+  int computed = 0;
+  auto ensure = [&](int upTo) {
+    for (; computed <= upTo; ++computed) {
+      const LineSums sums = frame.sums(lines, m, computed);
+      valid[computed] = enough(sums, m);
+      ncc[computed] = valid[computed] ? sums.ncc() : 0.0;
+    }
+  };
+  return scan(ncc, valid, count, n, p, ensure);
+}
+
 }  // namespace
 
 std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& view, double z,
@@ -204,19 +224,9 @@ std::array<double, kStepSegments> sideSteps(const DotPair& pair, const TopView& 
   const SideFrame frame(pair, view, z, pose, w, h, side, p);
   int missing = 0;
   for (int part = 0; part < kStepSegments; ++part) {
-    SampleLine lines[kMaxPartSamples];
-    const int m = frame.partLines(part, -n * p.stepPx, n * p.stepPx, count, lines);
-    double ncc[kMaxOffsets];
-    bool valid[kMaxOffsets];
-    int computed = 0;
-    auto ensure = [&](int upTo) {
-      for (; computed <= upTo; ++computed) {
-        const LineSums sums = frame.sums(lines, m, computed);
-        valid[computed] = enough(sums, m);
-        ncc[computed] = valid[computed] ? sums.ncc() : 0.0;
-      }
-    };
-    out[static_cast<size_t>(part)] = firstStep(ncc, valid, count, n, p, ensure);
+    out[static_cast<size_t>(part)] = scanPart(frame, part, kStepSegments, n, count, p, [](auto&&... a) {
+      return firstStep(std::forward<decltype(a)>(a)...);
+    });
     if (!std::isfinite(out[static_cast<size_t>(part)]) && ++missing > kStepSegments - needed) break;
   }
   return out;
@@ -248,19 +258,9 @@ StepLine sideStepLine(const DotPair& pair, const TopView& view, double z, const 
   double along[kLineParts], at[kLineParts];
   int found = 0;
   for (int part = 0; part < kLineParts; ++part) {
-    SampleLine lines[kMaxPartSamples];
-    const int m = frame.partLines(part, -n * p.stepPx, n * p.stepPx, count, lines, kLineParts);
-    double ncc[kMaxOffsets];
-    bool valid[kMaxOffsets];
-    int computed = 0;
-    auto ensure = [&](int upTo) {
-      for (; computed <= upTo; ++computed) {
-        const LineSums sums = frame.sums(lines, m, computed);
-        valid[computed] = enough(sums, m);
-        ncc[computed] = valid[computed] ? sums.ncc() : 0.0;
-      }
-    };
-    const double end = runEnd(ncc, valid, count, n, p, ensure);
+    const double end = scanPart(frame, part, kLineParts, n, count, p, [](auto&&... a) {
+      return runEnd(std::forward<decltype(a)>(a)...);
+    });
     if (!std::isfinite(end)) continue;
     along[found] = (part + 0.5) * frame.usable() / kLineParts - frame.usable() / 2;
     at[found++] = end;
