@@ -606,7 +606,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // the lines turned off its neighbours' edges would be turned back onto them).
   if (position::CaliperResult t = sides;
       position::remeasureTurned(gx_, gy_, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper, t) &&
-      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, t, sides))
+      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, lineTurnDeg(cand, t, true), sides))
     sides = t;
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
@@ -1044,6 +1044,7 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
   const bool byLines = !std::isfinite(turn);
   if (byLines) turn = lineTurnDeg(cand, sides, true);
   if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return;
+  const double firstTurn = turn;
   const position::FaceSteps before = w.steps;
   position::CaliperParams near = cp;
   near.rangePx = kNearStepPx;
@@ -1066,14 +1067,15 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
     turn = byLines ? lineTurnDeg(cand, t, false) : stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
   }
-  if ((!byLines && straighter(before, w.steps)) || linesStraighter(cand, sides, t)) sides = t;
+  if ((!byLines && straighter(before, w.steps)) ||
+      linesStraighter(cand, byLines ? firstTurn : lineTurnDeg(cand, sides, true), t))
+    sides = t;
 }
 
-// Whether the lines along which the sides leave the face's plane (lineTurnDeg) turn
-// `before` by kMinStepTurnDeg or more, and `after` by at most kLineTurnLeftShare of that.
-bool PositionStage::linesStraighter(const Candidate& cand, const position::CaliperResult& before,
-                                    const position::CaliperResult& after) const {
-  const double was = lineTurnDeg(cand, before, true);
+// Whether `was`, the turn the lines along which the sides leave the face's plane gave a face
+// before (lineTurnDeg, outvoting), is kMinStepTurnDeg or more, and they turn `after` by at
+// most kLineTurnLeftShare of it.
+bool PositionStage::linesStraighter(const Candidate& cand, double was, const position::CaliperResult& after) const {
   if (!(std::abs(was) >= kMinStepTurnDeg)) return false;  // NaN too
   const double is = lineTurnDeg(cand, after, true);
   return std::isfinite(is) && std::abs(is) <= kLineTurnLeftShare * std::abs(was);

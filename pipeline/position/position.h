@@ -108,8 +108,7 @@ class PositionStage {
                   std::array<double, position::kStepSegments>* parts = nullptr, bool mayDrift = false) const;
   double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts, bool mayOutvote) const;
   double lineTurnDeg(const Candidate& cand, const position::CaliperResult& r, bool mayOutvote) const;
-  bool linesStraighter(const Candidate& cand, const position::CaliperResult& before,
-                       const position::CaliperResult& after) const;
+  bool linesStraighter(const Candidate& cand, double was, const position::CaliperResult& after) const;
   void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                      position::CaliperResult& sides, bool isolated) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
