@@ -63,6 +63,9 @@ constexpr double kFlapBand = 0.25;      // ... and lines along its length this f
 // row of boxes pressed together the similarity is flat over a few pixels when one short
 // side shows no edge, and the face's true sides may lie that far off.
 constexpr double kCaliperRangePx = 12;
+// The point-wise fit of a face measured on one axis may turn it this much; a face measured
+// anew at trial angles only this much.
+constexpr double kFitTurnDeg = 2.0, kRemeasuredFitTurnDeg = 0.5;
 // The step down from the face's plane (pipeline/position/plane_step.h): a side's step is
 // where most of its parts (kStepSupport) find one, within kStepAgreePx of their median. Up to
 // kMaxStepSides sides without an edge may be measured on their steps; a side measured on an
@@ -604,17 +607,24 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // new face must agree with its steps, and the lines along which the sides leave the face's
   // plane must not show it turned where they show the face straighter (a face the steps or
   // the lines turned off its neighbours' edges would be turned back onto them).
+  bool remeasured = false;
   if (position::CaliperResult t = sides;
       position::remeasureTurned(gx_, gy_, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper, t) &&
-      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, lineTurnDeg(cand, t, true), sides))
+      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, lineTurnDeg(cand, t, true), sides)) {
     sides = t;
+    remeasured = true;
+  }
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
-  // beside a weak side pull it again. Otherwise the fit refines what S found.
+  // beside a weak side pull it again. Otherwise the fit refines what S found. A face measured
+  // anew at trial angles has its angle from the sides that were sharpest there: the fit, pulled
+  // by the same print and rims that turned the caliper off, may move it but hardly turn it.
   if (!sides.measured[0] || !sides.measured[1]) {
     const contour::FitResult fit = contour::fitToEdges(gx_, gy_, w.fineTmpl, pose, 1.0, fp);
+    const double maxTurnDeg = remeasured ? kRemeasuredFitTurnDeg : kFitTurnDeg;
     if (fit.inliers >= static_cast<int>(0.4 * w.fineTmpl.size()) && std::hypot(fit.pose.x - pose.x, fit.pose.y - pose.y) < 5 &&
-        std::abs(fit.pose.angleDeg - pose.angleDeg) < 2.0 && std::abs(fit.sizeX - 1) < 0.04 && std::abs(fit.sizeY - 1) < 0.04)
+        std::abs(fit.pose.angleDeg - pose.angleDeg) < maxTurnDeg && std::abs(fit.sizeX - 1) < 0.04 &&
+        std::abs(fit.sizeY - 1) < 0.04)
       pose = fit.pose;
   }
   // A box alone on its layer has no neighbour of its height to share a seam with: on a face
@@ -1062,7 +1072,7 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
       either.ignorePolarity = true;
       t = position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
     }
-    if (!paired(t)) return;
+    if (!paired(t) && !pairLeftAxis(cand, near, w, t)) return;
     if (!agreesWithSteps(cand, cp, w, t)) return;
     turn = byLines ? lineTurnDeg(cand, t, false) : stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
@@ -1070,6 +1080,48 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
   if ((!byLines && straighter(before, w.steps)) ||
       linesStraighter(cand, byLines ? firstTurn : lineTurnDeg(cand, sides, true), t))
     sides = t;
+}
+
+// Measures the axis the caliper left unpaired on a face it measured on the other one only, at
+// an angle the face was turned to (turnWithSteps): turned onto its box, a short side beside a
+// narrow wedge of gap has its edge along part of its length only, leaning across the side's
+// line where the wedge opens, and its profile has no peak that enough of the side shares.
+// The axis is measured on its sides' steps where both have one; otherwise from one side, on
+// its step or its innermost edge, and the opposite side's innermost edge that pairs with it
+// at the model's size (as stepsDown pairs them), or, where that side has no edge the caliper
+// takes, at the model's size, provided it has an edge along kMinSideSupport of it there
+// (boxes vary in size by about 1 %: the face's centre may then lie off by half of that on
+// this axis). Every side must have an edge along kMinSideSupport of it (everySideSupported).
+// Returns whether it measured the axis.
+bool PositionStage::pairLeftAxis(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                                 position::CaliperResult& r) const {
+  if (r.measured[0] == r.measured[1] || !everySideSupported(r)) return false;
+  const int axis = r.measured[0] ? 1 : 0, a = axis, b = axis + 2;
+  double p[2] = {sideStep(cand, r, a, nearStepParams_), sideStep(cand, r, b, nearStepParams_)};
+  const int side[2] = {a, b};
+  // The innermost edge the caliper takes on side `k`; NaN if none.
+  auto innermostEdge = [&](int k) {
+    position::sideProfile(gx_, gy_, r.pose, r.width, r.height, k, cp, w.caliper.profile, w.caliper.hits);
+    position::profilePeaks(w.caliper.profile, w.caliper.hits, cp, w.caliper.last[0]);
+    double best = std::numeric_limits<double>::quiet_NaN();
+    for (double off : w.caliper.last[0].offsets)
+      if (!(off >= best)) best = off;  // NaN at first
+    return best;
+  };
+  for (int i = 0; i < 2 && !std::isfinite(p[0]) && !std::isfinite(p[1]); ++i) p[i] = innermostEdge(side[i]);
+  if (std::isfinite(p[0]) != std::isfinite(p[1])) {
+    const int known = std::isfinite(p[0]) ? 0 : 1, other = 1 - known;
+    p[other] = edgeForPair(r, side[other], p[known], cand.modelIndex, cp, w);
+    if (!std::isfinite(p[other]) && !std::isfinite(innermostEdge(side[other]))) {
+      const double nominal = models_[static_cast<size_t>(cand.modelIndex)].sizeMm[static_cast<size_t>(axis)] / top_.pxMm;
+      const double at = nominal - (axis == 0 ? r.width : r.height) - p[known];
+      if (position::sideSupport(gx_, gy_, r.pose, r.width, r.height, side[other], at, cp) >= kMinSideSupport)
+        p[other] = at;
+    }
+  }
+  if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !sizeFits(r, axis, cand.modelIndex, p[0], p[1], cp)) return false;
+  setAxis(r, axis, p[0], p[1]);
+  return true;
 }
 
 // Whether `was`, the turn the lines along which the sides leave the face's plane gave a face

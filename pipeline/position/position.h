@@ -125,6 +125,8 @@ class PositionStage {
                  position::CaliperResult& sides) const;
   bool agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                        position::CaliperResult& sides) const;
+  bool pairLeftAxis(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                    position::CaliperResult& r) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
   bool crossesSeam(int model, const contour::Pose2& pose) const;
 

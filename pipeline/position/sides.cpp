@@ -358,9 +358,11 @@ CaliperResult measureRectangle(const cv::Mat& gx, const cv::Mat& gy, const conto
 
 bool remeasureTurned(const cv::Mat& gx, const cv::Mat& gy, double w, double h, const CaliperParams& p,
                      CaliperScratch& sc, CaliperResult& r) {
-  const int axes = r.measured[0] + r.measured[1];
+  // A face measured on neither axis (its sides' edges, at its angle, pair nowhere at the
+  // model's size) is measured anew too: a trial must pair at least one axis.
+  const int axes = std::max(1, r.measured[0] + r.measured[1]);
   const double weakest = *std::min_element(r.support.begin(), r.support.end());
-  if (axes == 0 || weakest >= kRescanBelowSupport) return false;
+  if (weakest >= kRescanBelowSupport) return false;
   CaliperParams near = p;
   near.rangePx = std::min(p.rangePx, kNearRangePx);
   // The scan samples coarser: it only has to tell the sharpest angle.

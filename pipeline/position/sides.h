@@ -106,9 +106,10 @@ CaliperResult measureAtAngle(const cv::Mat& gx, const cv::Mat& gy, const contour
 // 0.5 degrees up to +-5 degrees from its angle (coarser sampling; then the quarter steps
 // beside the best), each trial pairing the edges that fit at its angle. When the sharpest
 // trial (the sharpness of measureRectangle, counting edges on or inside the sides) has as
-// many axes measured as r, is sharper than r by 20 %, and measured at full sampling has no
-// side with less support than r's weakest, r becomes it, turned by the tilt of its sides'
-// halves. Returns whether r changed (scratch.peaks: then the peaks of the new measurement).
+// many axes measured as r (at least one: a face measured on neither axis is measured anew
+// too), is sharper than r by 20 %, and measured at full sampling has no side with less
+// support than r's weakest, r becomes it, turned by the tilt of its sides' halves. Returns
+// whether r changed (scratch.peaks: then the peaks of the new measurement).
 bool remeasureTurned(const cv::Mat& gx, const cv::Mat& gy, double w, double h, const CaliperParams& params,
                      CaliperScratch& scratch, CaliperResult& r);
 

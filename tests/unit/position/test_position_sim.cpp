@@ -362,6 +362,29 @@ TEST(PositionOnSimulatedCell, TheStepLinesConfirmATurnAndRefuteATurnBack) {
   EXPECT_EQ(scenesSucceeding(4545, {213}) + scenesSucceeding(5555, {715}), 2);
 }
 
+// Faces the steps (2222/804) or the lines (6767/117) turned by 1.2 degrees onto their boxes,
+// where one short side beside a narrow wedge of gap has an edge along part of it only: at the
+// new angle the caliper found no pair on that axis, and the faces stayed 1.7 and 1.2 degrees
+// off. That axis is measured from its other side's edge or step and the model's size.
+TEST(PositionOnSimulatedCell, AFaceTurnedByItsStepsIsMeasuredOnTheAxisTheCaliperLeft) {
+  EXPECT_EQ(scenesSucceeding(2222, {804}) + scenesSucceeding(6767, {117}), 2);
+}
+
+// 7777/492: measured on one axis, a face 1 degree off its box was measured anew at trial
+// angles onto it (remeasureTurned); the point-wise fit that followed turned it back by 1 degree
+// onto print and rims. After a measurement anew the fit may turn a face by half a degree at most.
+TEST(PositionOnSimulatedCell, TheFitDoesNotTurnBackAFaceMeasuredAnew) {
+  EXPECT_EQ(scenesSucceeding(7777, {492}), 1);
+}
+
+// 7777/660: a box at a pallet's corner, two sides against a floor of its brightness; S put it
+// 2.8 degrees off, where the caliper paired neither axis and every side had an edge along
+// 0.45-0.69 of it. Measured anew at trial angles (it was not, measured on no axis), it pairs
+// both axes on its box with every side's edge along 0.96 of it or more.
+TEST(PositionOnSimulatedCell, AFaceMeasuredOnNoAxisIsMeasuredAnewAtTrialAngles) {
+  EXPECT_EQ(scenesSucceeding(7777, {660}), 1);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
