@@ -1038,8 +1038,9 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 // it (again, up to kStepTurnPasses times, while they still show kMinStepTurnDeg), the face is
 // measured again at that angle (a face alone on its layer, `isolated`, with either polarity
 // where its own gives no pairs: as eitherPolarity measures it). The new measurement replaces
-// the first when both axes are pairs of the model's size with edges along every side, its
-// steps agree with its sides, and they lie straighter along them than before.
+// the first when both axes are pairs of the model's size with edges along every side (an axis
+// the caliper left unpaired measured by pairLeftAxis), its steps agree with its sides, and
+// they lie straighter along them than before.
 // Where the steps give no turn, the lines along which the sides leave the face's plane may
 // (lineTurnDeg): at a box near the point below the camera, turned against its neighbours,
 // the wedges of gap beside it show the layer below, of the face's brightness, and no step
