@@ -52,9 +52,13 @@ constexpr double kOutlinedBoundary = 0.7;
 constexpr double kReversedSideScore = 0.35;    // S of a face with a side of the other polarity ...
 constexpr double kReversedEitherScore = 0.7;   // ... and its S counted with either polarity
 constexpr double kIsolatedEitherScore = 0.7;   // S with either polarity of a face alone, darker than its ground
+constexpr double kReversedPeakScore = 0.9;     // S with either polarity that places a reversed face ...
+constexpr double kBesideBoundary = 0.5;        // ... whose outline lies on the layer boundary along this share
 constexpr double kCrossSupport = 0.95;  // share of a line across a face that makes it a seam
+constexpr double kStripShare = 0.9;     // a strip narrower than this share of every model's face is no box
 constexpr double kSeamEndFrom = 0.02, kSeamEndTo = 0.12;  // a seam's ends (shares of its length) ...
 constexpr double kSeamEndSupport = 0.5;                  // ... have an edge along this share
+constexpr double kSplitEndSupport = 0.25;                // ... a dividing line's ends, this share
 constexpr double kCrossReach = 0.42;    // lines across a face lie within this share of its size
                                         // of its centre (its own sides are further out) ...
 constexpr double kFlapBand = 0.25;      // ... and lines along its length this far from its
@@ -419,10 +423,12 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   if (!(viewValid_ && std::abs(z - top_.z) <= kSameLayerMm / 2 && lo[0] >= top_.x0 && lo[1] >= top_.y0 &&
         hi[0] <= top_.x0 + top_.size.width * top_.pxMm && hi[1] <= top_.y0 + top_.size.height * top_.pxMm))
     makeView(z, lo, hi);
-  // The response planes of either polarity, for faces alone on their layer (positionOne's
-  // coarse search); made only for a view that has such a candidate.
-  if (!eitherValid_ && !rule_.ignorePolarity &&
-      std::any_of(group.begin(), group.end(), [](const Candidate* c) { return isolatedInRange(*c); })) {
+  // The response planes of either polarity, for faces alone on their layer and faces with
+  // half their outline on the layer's boundary (positionOne's coarse search); made only for a
+  // view that has such a candidate.
+  if (!eitherValid_ && !rule_.ignorePolarity && std::any_of(group.begin(), group.end(), [](const Candidate* c) {
+        return isolatedInRange(*c) || c->score >= kBesideBoundary;
+      })) {
     contour::computeResponses(cdilated_, contour::MatchRule{rule_.codeTolerance, true}, ceither_, &ceitherExtents_);
     eitherValid_ = true;
   }
@@ -542,11 +548,14 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // counts either polarity too. Its sides are then measured with either polarity
   // (eitherPolarity).
   contour::MatchRule fineRule = rule_;
+  bool fromEither = false;  // the peak is S's of either polarity
+  bool placed = true;       // the peak may place the face
   if (score < minScore && isolated && eitherValid_) {
     const Peak either = coarseSearch(ceither_, ceitherExtents_);
     if (either.s < kIsolatedEitherScore) return false;
     peak = either;
     fineRule.ignorePolarity = true;
+    fromEither = true;
   } else if (score < minScore) {
     // A face beside something brighter than itself (a bright strip in a gap, light
     // wrapping): at half resolution the narrow dark line between them blurs away, and that
@@ -555,11 +564,36 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     // polarity, S must reach kReversedEitherScore then (noise and print raise S of either
     // polarity on any candidate); the sides at full resolution and the steps decide (on
     // boards, a side without an edge of either polarity may be on its step, as on any face).
-    if (rule_.ignorePolarity || score < kReversedSideScore) return false;
-    if (coarseSimilarity(w, {rule_.codeTolerance, true}, peak.angle, peak.at) < kReversedEitherScore) return false;
+    placed = !rule_.ignorePolarity && score >= kReversedSideScore &&
+             coarseSimilarity(w, {rule_.codeTolerance, true}, peak.angle, peak.at) >= kReversedEitherScore;
   }
-  const double bestAngle = peak.angle;
-  const cv::Point bestAt = peak.at;
+  if (placed && measureFace(w, cand, peak.angle, peak.at, fineRule, score, isolated, out)) return true;
+  // A face beside something brighter than itself along most of its outline (a box at a
+  // pallet's edge, with boards brighter than it beside two sides) may have the peak of its own
+  // polarity off it, where the boards' edges take the places of its sides. Such a face has
+  // half its outline or more on the layer's boundary, and S of its own polarity below the
+  // threshold. S of either polarity peaks on it: where that peak is sharp (an outline matched
+  // almost all round) and S of its own polarity there is a reversed face's, the face is
+  // measured from that peak, as a face alone would be.
+  if (fromEither || score >= params_.minScore || cand.score < kBesideBoundary || rule_.ignorePolarity ||
+      !eitherValid_)
+    return false;
+  const Peak either = coarseSearch(ceither_, ceitherExtents_);
+  if (either.s < kReversedPeakScore || (either.at == peak.at && either.angle == peak.angle)) return false;
+  const double own = coarseSimilarity(w, rule_, either.angle, either.at);
+  if (own < kReversedSideScore) return false;
+  fineRule.ignorePolarity = true;
+  return measureFace(w, cand, either.angle, either.at, fineRule, own, isolated, out);
+}
+
+// The face of `cand` from the coarse peak at `bestAt` (half-resolution pixel) and `bestAngle`:
+// the fine search counted by `fineRule`, its sides measured and checked, refined. `score` is
+// the face's S at the coarse peak. True, with `out` set, for a true face.
+bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAngle, cv::Point bestAt,
+                                const contour::MatchRule& fineRule, double score, bool isolated,
+                                Detection& out) const {
+  const ModelConfig& m = models_[cand.modelIndex];
+  const double px = top_.pxMm;
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
@@ -596,9 +630,11 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   cp.rangePx = kCaliperRangePx;
   position::CaliperResult sides =
       position::measureRectangle(gx_, gy_, pose, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper);
-  // Every side of a true face is an edge along a good part of its length.
-  if (!everySideSupported(sides) && !eitherPolarity(pose, m, cp, w, sides, isolated) && !stepsDown(cand, cp, w, sides) &&
-      !fromTrialStarts(pose, m, cp, w, sides))
+  // Every side of a true face is an edge along a good part of its length. A face that S of
+  // either polarity placed has its sides measured with either polarity as a face alone does.
+  const bool placedByEither = fineRule.ignorePolarity && !rule_.ignorePolarity;
+  if (!everySideSupported(sides) && !eitherPolarity(pose, m, cp, w, sides, isolated || placedByEither) &&
+      !stepsDown(cand, cp, w, sides) && !fromTrialStarts(pose, m, cp, w, sides))
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
@@ -633,7 +669,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // Smaller boxes side by side may still make up its silhouette.
   bool onItsBox = isolated && dots_.valid();
   for (int k = 0; k < 4 && onItsBox; ++k) onItsBox = !rimOffPlane(cand, sides, k);
-  if (isSplit(cand.modelIndex, pose) || (!onItsBox && crossesSeam(cand.modelIndex, pose))) return false;
+  if (isSplit(cand.modelIndex, pose) || (!onItsBox && crossesSeam(cand, sides, pose))) return false;
   // The face's score: S where it was measured, when that is above S's peak (a candidate far
   // off its box has the peak at the edge of its window, and the sides moved the face beyond
   // it).
@@ -1180,9 +1216,12 @@ double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed, i
 // changes polarity where one ends and the other begins, or stops short of the sides), and
 // along its length only the flap seam and the sealing tape near its centre line. A face that
 // is half of one box and half of its neighbour, or one made of parts of three smaller boxes,
-// has the gap between them inside it.
-bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
-  const ModelConfig& m = models_[model];
+// has the gap between them inside it. Where the side beyond such a line is on its step down
+// (`sides`, measured for `cand`), the box beyond the line would end there, narrower than any
+// model's face: the line is print (a label's edge in line with a row of text).
+bool PositionStage::crossesSeam(const Candidate& cand, const position::CaliperResult& sides,
+                                const contour::Pose2& pose) const {
+  const ModelConfig& m = models_[cand.modelIndex];
   const double L = m.sizeMm[0] / top_.pxMm, W = m.sizeMm[1] / top_.pxMm;
   const double ang = deg2rad(pose.angleDeg), c = std::cos(ang), s = std::sin(ang);
   auto toView = [&](double x, double y) { return cv::Point2d(pose.x + x * c - y * s, pose.y + x * s + y * c); };
@@ -1198,21 +1237,46 @@ bool PositionStage::crossesSeam(int model, const contour::Pose2& pose) const {
         return true;
     return false;
   };
+  // Side k, `strip` pixels beyond a line, ends a box: the strip is narrower than every
+  // model's face and the side is on its step.
+  auto endsStrip = [&](int k, double strip) {
+    return strip < kStripShare * smallestSidePx() && std::isfinite(sideStep(cand, sides, k, nearStepParams_));
+  };
   for (double x = -kCrossReach * L; x <= kCrossReach * L; x += step)
-    if (seam(toView(x, -W / 2), toView(x, W / 2))) return true;
+    if (seam(toView(x, -W / 2), toView(x, W / 2)) && !endsStrip(x > 0 ? 0 : 2, L / 2 - std::abs(x))) return true;
   for (double y = kFlapBand * W; y <= kCrossReach * W; y += step)
     for (double sign : {-1.0, 1.0})
-      if (seam(toView(-L / 2, sign * y), toView(L / 2, sign * y))) return true;
+      if (seam(toView(-L / 2, sign * y), toView(L / 2, sign * y)) && !endsStrip(sign > 0 ? 1 : 3, W / 2 - y))
+        return true;
   return false;
 }
 
+// The shortest side of any model's face, in view pixels.
+double PositionStage::smallestSidePx() const {
+  double mm = std::numeric_limits<double>::infinity();
+  for (const ModelConfig& m : models_) mm = std::min({mm, m.sizeMm[0], m.sizeMm[1]});
+  return mm / top_.pxMm;
+}
+
 // Whether the face at `pose` (view pixels) is really smaller models side by side: for every
-// smaller model whose faces tile this one, every dividing line of the tiling shows a seam.
+// smaller model whose faces tile this one, every dividing line of the tiling shows a seam
+// that runs on to the face's sides.
 bool PositionStage::isSplit(int model, const contour::Pose2& pose) const {
   const ModelConfig& a = models_[model];
   const double L = a.sizeMm[0] / top_.pxMm, W = a.sizeMm[1] / top_.pxMm;
   const double ang = deg2rad(pose.angleDeg), c = std::cos(ang), s = std::sin(ang);
   auto toView = [&](double x, double y) { return cv::Point2d(pose.x + x * c - y * s, pose.y + x * s + y * c); };
+  // A dividing line's support; 0 unless it runs on to the face's sides, as the gap between
+  // two boxes does (print and a label's edge that happen to line up stop short of them). Its
+  // ends need less than a seam's: the gap between two boxes turned against each other is a
+  // wedge that leaves the dividing line near one end.
+  auto dividing = [&](cv::Point2d p, cv::Point2d q) {
+    const cv::Point2d d = q - p;
+    if (lineSupport(p + kSeamEndFrom * d, p + kSeamEndTo * d, kSplitEndSupport) < kSplitEndSupport ||
+        lineSupport(q - kSeamEndTo * d, q - kSeamEndFrom * d, kSplitEndSupport) < kSplitEndSupport)
+      return 0.0;
+    return lineSupport(p, q);
+  };
   for (size_t bi = 0; bi < models_.size(); ++bi) {
     const ModelConfig& b = models_[bi];
     if (static_cast<int>(bi) == model || b.sizeMm[0] * b.sizeMm[1] >= a.sizeMm[0] * a.sizeMm[1]) continue;
@@ -1223,9 +1287,9 @@ bool PositionStage::isSplit(int model, const contour::Pose2& pose) const {
       if (nx < 1 || ny < 1 || nx * ny < 2 || std::abs(kx - nx) > 0.05 * nx || std::abs(ky - ny) > 0.05 * ny) continue;
       double weakest = 1;
       for (int i = 1; i < nx; ++i)
-        weakest = std::min(weakest, lineSupport(toView(-L / 2 + i * L / nx, -W / 2), toView(-L / 2 + i * L / nx, W / 2)));
+        weakest = std::min(weakest, dividing(toView(-L / 2 + i * L / nx, -W / 2), toView(-L / 2 + i * L / nx, W / 2)));
       for (int j = 1; j < ny; ++j)
-        weakest = std::min(weakest, lineSupport(toView(-L / 2, -W / 2 + j * W / ny), toView(L / 2, -W / 2 + j * W / ny)));
+        weakest = std::min(weakest, dividing(toView(-L / 2, -W / 2 + j * W / ny), toView(L / 2, -W / 2 + j * W / ny)));
       if (weakest >= kSeamSupport) return true;
     }
   }

@@ -92,6 +92,8 @@ class PositionStage {
   class GroupLoop;
   void positionGroup();
   bool positionOne(Worker& w, const Candidate& c, Detection& out) const;
+  bool measureFace(Worker& w, const Candidate& cand, double bestAngle, cv::Point bestAt,
+                   const contour::MatchRule& fineRule, double score, bool isolated, Detection& out) const;
   double coarseSimilarity(Worker& w, const contour::MatchRule& rule, double angleDeg, cv::Point at) const;
   void toDetection(const Candidate& c, const contour::Pose2& pose, double score, Detection& out) const;
   void resolveOverlaps(std::vector<Detection>& objects);
@@ -128,7 +130,8 @@ class PositionStage {
   bool pairLeftAxis(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                     position::CaliperResult& r) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
-  bool crossesSeam(int model, const contour::Pose2& pose) const;
+  bool crossesSeam(const Candidate& cand, const position::CaliperResult& sides, const contour::Pose2& pose) const;
+  double smallestSidePx() const;
 
   position::CameraModel cam_;
   position::DotPair dots_;     // the scene's, when given; leftCam is cam_

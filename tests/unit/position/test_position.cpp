@@ -279,7 +279,9 @@ TEST(Position, ACandidateFurtherOffThanTheAngleWindowIsFound) {
 // short sides cross boards and the darker gaps between them, so every side's edge changes
 // polarity or has the other one. With the range image's word that the box stands alone (its
 // whole silhouette outline on the layer boundary) it is found, measured with either polarity;
-// without it, such a face is not taken.
+// so it is with its outline on the boundary along half of it or more (a box at a pallet's
+// edge), from the sharp peak of S of either polarity; inside a blob of boxes, such a face is
+// not taken.
 TEST(Position, ABoxAloneOnPalletBoardsIsFound) {
   const StereoCalibration calib = makeCalibration();
   const std::vector<Face> faces = {{15.4, -4.8, -1.1, 344, true}};
@@ -297,8 +299,15 @@ TEST(Position, ABoxAloneOnPalletBoardsIsFound) {
   EXPECT_NEAR(out[0].x, 15.4, 0.8);
   EXPECT_NEAR(out[0].y, -4.8, 0.8);
   EXPECT_LT(angleDiffDeg(out[0].rz, -1.1, 180), 0.2);
+  Candidate atEdge = alone;
+  atEdge.score = 0.6;
+  ASSERT_TRUE(stage->position(gray, {atEdge}, out));
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_NEAR(out[0].x, 15.4, 0.8);
+  EXPECT_NEAR(out[0].y, -4.8, 0.8);
+  EXPECT_LT(angleDiffDeg(out[0].rz, -1.1, 180), 0.2);
   Candidate inBlob = alone;
-  inBlob.score = 0.6;
+  inBlob.score = 0.4;
   ASSERT_TRUE(stage->position(gray, {inBlob}, out));
   EXPECT_TRUE(out.empty());
 }

@@ -385,6 +385,41 @@ TEST(PositionOnSimulatedCell, AFaceMeasuredOnNoAxisIsMeasuredAnewAtTrialAngles) 
   EXPECT_EQ(scenesSucceeding(7777, {660}), 1);
 }
 
+// Boxes at a pallet's edge with boards brighter than them beside two sides (7373/716,
+// 2468/68): S of their own polarity is 0.39-0.43 on them and peaks at 0.55-0.58 9-35 mm off,
+// where the boards' edges take the places of their sides, and no side there has support. S
+// of either polarity peaks at 0.92-0.96 on them; measured from that peak with either
+// polarity, they lie on their boxes.
+TEST(PositionOnSimulatedCell, AFaceWhoseOwnPolarityPeaksOffItIsPlacedByEitherPolarity) {
+  EXPECT_EQ(scenesSucceeding(7373, {716}) + scenesSucceeding(2468, {68}), 2);
+}
+
+// 4747/903: a box at a pallet's corner, a label's lower edge in line with a row of print of
+// the same polarity along its whole length, a quarter of its width from its centre line: the
+// seam check took it for the gap between two boxes. The side beyond it is on its step, 40 mm
+// away: no box ends so narrow.
+TEST(PositionOnSimulatedCell, ALineThatLeavesAStripNarrowerThanAnyBoxIsNoSeam) {
+  EXPECT_EQ(scenesSucceeding(4747, {903}), 1);
+}
+
+// 5555/371: a 400x300 face whose line across its middle, where two 300x200 boxes side by side
+// would have their gap, holds edges along 0.61 of it (a label's edge and the strokes of a row
+// of print): the check for smaller boxes side by side rejected the true face. A gap between
+// two boxes runs on to the face's sides; that line stops short of them.
+TEST(PositionOnSimulatedCell, TheGapBetweenSmallerBoxesRunsOnToTheSides) {
+  EXPECT_EQ(scenesSucceeding(5555, {371}), 1);
+}
+
+// Layers of 300x200 boxes (2026/145 and 286, 16 each) and of 400x300 boxes (182, two) whose
+// faces tile 600x400 ones: without the check for smaller boxes side by side, 600x400 faces
+// (S 0.65-0.98) win those layers. The gaps between the boxes run on to the faces' sides, so
+// the check, which now asks that of them, still rejects them. 4242/874: two 400x300 boxes
+// turned 0.4 degrees against each other, their gap a wedge that leaves the dividing line of a
+// 600x400 face 12 mm off near one end (an edge along 0.47 of that end): a quarter is enough.
+TEST(PositionOnSimulatedCell, AFaceMadeOfSmallerBoxesSideBySideIsRejected) {
+  EXPECT_EQ(scenesSucceeding(2026, {145, 182, 286}) + scenesSucceeding(4242, {874}), 4);
+}
+
 // A box on a pallet's boards with one neighbour a gap away: its silhouette's outline lies on
 // the layer boundary along 0.93 of it. From 0.9 (it was 0.95) a box counts as alone on its
 // layer, and its S of 0.58 is enough.
