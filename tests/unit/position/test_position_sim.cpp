@@ -395,9 +395,9 @@ TEST(PositionOnSimulatedCell, AFaceWhoseOwnPolarityPeaksOffItIsPlacedByEitherPol
 }
 
 // 4747/903: a box at a pallet's corner, a label's lower edge in line with a row of print of
-// the same polarity along its whole length, a quarter of its width from its centre line: the
-// seam check took it for the gap between two boxes. The side beyond it is on its step, 40 mm
-// away: no box ends so narrow.
+// the same polarity along its whole length, 0.25-0.31 of its width from its centre line: the
+// seam check took it for the gap between two boxes. The side beyond it is on its step, 40-50
+// mm away: no box ends so narrow.
 TEST(PositionOnSimulatedCell, ALineThatLeavesAStripNarrowerThanAnyBoxIsNoSeam) {
   EXPECT_EQ(scenesSucceeding(4747, {903}), 1);
 }
