@@ -90,6 +90,7 @@ constexpr double kNearStepPx = 10;
 // line instead of their median (a face that S put this far off may be turned against its box
 // by up to kStepDriftDeg: its steps drift along the side).
 constexpr double kDeepStepPx = 30;
+constexpr double kOffBoxPx = 25;  // a face whose rim is off its plane this far inside is off its box
 constexpr double kDeepFallPx = 1.5;
 constexpr double kStepDriftDeg = 6;
 // A face whose steps turn by kMinStepTurnDeg or more is measured again turned (turnWithSteps).
@@ -103,6 +104,14 @@ constexpr double kLineTurnLeftShare = 0.5;  // of a turn by the lines, what they
 // A gap 10 mm wide between boxes 150 mm high shows its floor below 0.067.
 constexpr double kGapViewTan = 0.07;
 constexpr int kMinSidesOverGaps = 2;
+// Trial turns of a face over gaps whose steps are tidier turned (turnToTidySteps).
+constexpr double kTidyBelowSupport = 0.9;  // faces whose weakest side has less edge support
+constexpr double kTidyPx = 0.6;
+constexpr double kTidyStepDeg = 0.25;
+constexpr int kTidySteps = 12;  // either way: kTidyRangeDeg = kTidySteps * kTidyStepDeg = 3 degrees
+constexpr int kMinTidyParts = 10;
+constexpr double kTidyGain = 1.5;
+constexpr int kTidyMargin = 4;
 constexpr double kReplaceShare = 0.75;  // faces that replace a better one score at least this share of it
 constexpr double kNoiseFactor = 3;      // edge threshold >= this times the median gradient
 
@@ -638,7 +647,7 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
   if (!agreesWithSteps(cand, cp, w, sides)) return false;
-  turnWithSteps(cand, m, cp, w, sides, isolated);
+  const bool stepsAgreed = turnWithSteps(cand, m, cp, w, sides, isolated);
   // The caliper's angle checked by measurements anew around it (sides.h: remeasureTurned); the
   // new face must agree with its steps, and the lines along which the sides leave the face's
   // plane must not show it turned where they show the face straighter (a face the steps or
@@ -650,6 +659,7 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
     sides = t;
     remeasured = true;
   }
+  if (!stepsAgreed) turnToTidySteps(cand, m, cp, w, sides);
   pose = sides.pose;
   // A face measured on both axes is done: a point-wise fit would let the print and the rims
   // beside a weak side pull it again. Otherwise the fit refines what S found. A face measured
@@ -668,7 +678,13 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
   // line across it is print. One that reaches beyond its box has the box's edge inside it.
   // Smaller boxes side by side may still make up its silhouette.
   bool onItsBox = isolated && dots_.valid();
-  for (int k = 0; k < 4 && onItsBox; ++k) onItsBox = !rimOffPlane(cand, sides, k);
+  for (int k = 0; k < 4 && onItsBox; ++k) onItsBox = !rimOffPlane(cand, sides, k, kNearStepPx);
+  // A face with a side whose rim is off its plane kNearStepPx and kOffBoxPx inside reaches
+  // beyond its box by more than that: its sides were measured on the box's edge and on print
+  // or the boards beside it (a box alone on pallet boards, the face moved over its edge onto
+  // a label's edge and a board's).
+  for (int k = 0; k < 4 && dots_.valid(); ++k)
+    if (rimOffPlane(cand, sides, k, kNearStepPx) && rimOffPlane(cand, sides, k, kOffBoxPx)) return false;
   if (isSplit(cand.modelIndex, pose) || (!onItsBox && crossesSeam(cand, sides, pose))) return false;
   // The face's score: S where it was measured, when that is above S's peak (a candidate far
   // off its box has the peak at the edge of its window, and the sides moved the face beyond
@@ -775,12 +791,12 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
   return line.middle;
 }
 
-// Whether side k's rim kNearStepPx inside `r` is not on the face's plane in most parts
+// Whether side k's rim `depthPx` inside `r` is not on the face's plane in most parts
 // (kStepSupport): the face reaches beyond its box's side by more than that. Flat lines (the
 // projector's shadow, a saturated label) say nothing.
-bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const {
+bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k, double depthPx) const {
   const auto inside =
-      position::sideCorrelation(dots_, top_, cand.z, r.pose, r.width, r.height, k, -kNearStepPx, nearStepParams_);
+      position::sideCorrelation(dots_, top_, cand.z, r.pose, r.width, r.height, k, -depthPx, nearStepParams_);
   const int notOnPlane = static_cast<int>(std::count_if(
       inside.begin(), inside.end(), [&](double v) { return v < nearStepParams_.onPlane; }));  // false for NaN
   return notOnPlane >= static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
@@ -789,7 +805,7 @@ bool PositionStage::rimOffPlane(const Candidate& cand, const position::CaliperRe
 // The step of side k of `r` deeper inside than nearStepParams_ searches, when its rim is off
 // the plane (rimOffPlane); NaN otherwise.
 double PositionStage::deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const {
-  if (!rimOffPlane(cand, r, k)) return std::numeric_limits<double>::quiet_NaN();
+  if (!rimOffPlane(cand, r, k, kNearStepPx)) return std::numeric_limits<double>::quiet_NaN();
   // Side k moved in to the middle of the deeper search. Its range reaches past kNearStepPx by
   // the run that must follow a step and a sample: the near search needs the run inside a
   // step, this one the run outside it, so a step just beyond kNearStepPx in is found here.
@@ -999,30 +1015,43 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
   return turns.agreed(mayOutvote);
 }
 
+// Which sides of `r` lie over a gap the left camera looks down (as lineTurnDeg says), in
+// `overGap`; how many.
+int PositionStage::sidesOverGaps(const Candidate& cand, const position::CaliperResult& r, bool* overGap) const {
+  static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
+  const double ang = deg2rad(r.pose.angleDeg), c = std::cos(ang), sn = std::sin(ang);
+  const double reach = kGapViewTan * (cam_.centreInRobot.z - cand.z);
+  int overGaps = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double ox = kOutX[k] * c - kOutY[k] * sn, oy = kOutX[k] * sn + kOutY[k] * c;
+    const double half = 0.5 * (k % 2 == 0 ? r.width : r.height), length = k % 2 == 0 ? r.height : r.width;
+    const cv::Point2d mid = top_.toRobot(r.pose.x + half * ox, r.pose.y + half * oy);
+    const double dx = mid.x - cam_.centreInRobot.x, dy = mid.y - cam_.centreInRobot.y;
+    overGap[k] = std::abs(dx * ox + dy * oy) <= reach &&
+                 std::abs(-dx * oy + dy * ox) <= 0.5 * length * top_.pxMm + reach;
+    overGaps += overGap[k];
+  }
+  return overGaps;
+}
+
 // The turn the lines along which a face's sides leave its plane give (plane_step.h:
 // sideStepLine), combined as stepTurnDeg combines the sides' steps; NaN where fewer than two
 // sides have a line or they do not agree. Only for a face near the point below the left
 // camera, with at least kMinSidesOverGaps sides where the camera looks down the gap beside
 // them (across the side, the horizontal distance from that point at most kGapViewTan of the
-// camera's height above the face), and only where one of those sides is among the sides
-// that agree: there a gap's floor shows beyond the side, and nothing else tells the side.
+// camera's height above the face; along it, that point beside the side or at most as far
+// beyond its ends), and only where one of those sides is among the sides that agree: there a
+// gap's floor shows beyond the side, and nothing else tells the side. Seen from far beyond
+// a side's end, the gap beside it is seen along its length at a slant: towards the side's
+// far end the view down it meets the wall of whatever closes the gap there, not its floor
+// (a face 630 mm from that point along its short sides, right by the caliper, was turned 1.1
+// degrees off by them).
 // Elsewhere a side wall lies beyond a side, its edge is in the gray image, and the lines'
 // slopes are less sure than the caliper (they turned faces there 0.6-1.0 degrees off their
 // boxes).
 double PositionStage::lineTurnDeg(const Candidate& cand, const position::CaliperResult& r, bool mayOutvote) const {
-  static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
-  const double ang = deg2rad(r.pose.angleDeg), c = std::cos(ang), sn = std::sin(ang);
-  const double reach = kGapViewTan * (cam_.centreInRobot.z - cand.z);
   bool overGap[4];
-  int overGaps = 0;
-  for (int k = 0; k < 4; ++k) {
-    const double ox = kOutX[k] * c - kOutY[k] * sn, oy = kOutX[k] * sn + kOutY[k] * c;
-    const double half = 0.5 * (k % 2 == 0 ? r.width : r.height);
-    const cv::Point2d mid = top_.toRobot(r.pose.x + half * ox, r.pose.y + half * oy);
-    overGap[k] = std::abs((mid.x - cam_.centreInRobot.x) * ox + (mid.y - cam_.centreInRobot.y) * oy) <= reach;
-    overGaps += overGap[k];
-  }
-  if (overGaps < kMinSidesOverGaps) return std::numeric_limits<double>::quiet_NaN();
+  if (sidesOverGaps(cand, r, overGap) < kMinSidesOverGaps) return std::numeric_limits<double>::quiet_NaN();
   SideTurns turns;
   for (int k = 0; k < 4; ++k) {
     const position::StepLine line =
@@ -1083,14 +1112,15 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 // passes sideSteps' test of a sharp fall. Then the lines decide the passes too, and the new
 // measurement replaces the first only when the lines are straighter along it
 // (linesStraighter); after a turn by the steps, also then (the steps of the turned face may
-// lack the parts to show that they are straighter).
-void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
+// lack the parts to show that they are straighter). Returns whether the steps' sides agreed
+// on a turn (of any size) of the face as it came.
+bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
                                   Worker& w, position::CaliperResult& sides, bool isolated) const {
-  if (!dots_.valid()) return;
+  if (!dots_.valid()) return false;
   double turn = stepTurnDeg(sides, w.steps, true);
   const bool byLines = !std::isfinite(turn);
   if (byLines) turn = lineTurnDeg(cand, sides, true);
-  if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return;
+  if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return !byLines;
   const double firstTurn = turn;
   const position::FaceSteps before = w.steps;
   position::CaliperParams near = cp;
@@ -1109,14 +1139,15 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
       either.ignorePolarity = true;
       t = position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
     }
-    if (!paired(t) && !pairLeftAxis(cand, near, w, t)) return;
-    if (!agreesWithSteps(cand, cp, w, t)) return;
+    if (!paired(t) && !pairLeftAxis(cand, near, w, t)) return !byLines;
+    if (!agreesWithSteps(cand, cp, w, t)) return !byLines;
     turn = byLines ? lineTurnDeg(cand, t, false) : stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
   }
   if ((!byLines && straighter(before, w.steps)) ||
       linesStraighter(cand, byLines ? firstTurn : lineTurnDeg(cand, sides, true), t))
     sides = t;
+  return !byLines;
 }
 
 // Measures the axis the caliper left unpaired on a face it measured on the other one only, at
@@ -1133,7 +1164,13 @@ void PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
 bool PositionStage::pairLeftAxis(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                                  position::CaliperResult& r) const {
   if (r.measured[0] == r.measured[1] || !everySideSupported(r)) return false;
-  const int axis = r.measured[0] ? 1 : 0, a = axis, b = axis + 2;
+  return pairOnSteps(cand, cp, w, r, r.measured[0] ? 1 : 0);
+}
+
+// Measures `axis` of `r` as pairLeftAxis does; whether it did.
+bool PositionStage::pairOnSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
+                                position::CaliperResult& r, int axis) const {
+  const int a = axis, b = axis + 2;
   double p[2] = {sideStep(cand, r, a, nearStepParams_), sideStep(cand, r, b, nearStepParams_)};
   const int side[2] = {a, b};
   // The innermost edge the caliper takes on side `k`; NaN if none.
@@ -1168,6 +1205,93 @@ bool PositionStage::linesStraighter(const Candidate& cand, double was, const pos
   if (!(std::abs(was) >= kMinStepTurnDeg)) return false;  // NaN too
   const double is = lineTurnDeg(cand, after, true);
   return std::isfinite(is) && std::abs(is) <= kLineTurnLeftShare * std::abs(was);
+}
+
+// How many parts of the sides of `r` turned by `turn` have their step within kTidyPx of their
+// side's median, over the sides with a step in at least 2 parts (sideSteps, near search).
+int PositionStage::tidySteps(const Candidate& cand, const position::CaliperResult& r, double turn) const {
+  contour::Pose2 at = r.pose;
+  at.angleDeg += turn;
+  int tidy = 0;
+  for (int k = 0; k < 4; ++k) {
+    const auto parts = position::sideSteps(dots_, top_, cand.z, at, r.width, r.height, k, nearStepParams_, 2);
+    double v[position::kStepSegments];
+    int n = 0;
+    for (double step : parts)
+      if (std::isfinite(step)) v[n++] = step;
+    if (n < 2) continue;
+    insertionSort(v, v + n, std::less<double>());  // at most kStepSegments values
+    const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    for (int i = 0; i < n; ++i) tidy += std::abs(v[i] - median) <= kTidyPx;
+  }
+  return tidy;
+}
+
+// A face near the point below the left camera (at least kMinSidesOverGaps sides over gaps it
+// looks down, as lineTurnDeg has them), turned against its box by a degree or more: the
+// gray image has an edge along parts of its sides only (the wedges of gap show the layer
+// below, of the face's brightness), the caliper followed its neighbours' walls, a side has
+// an edge along less than kTidyBelowSupport of it, and the steps' sides agreed on no turn
+// (the caller asks that). Along each side the steps of its parts lie at one offset only at
+// the box's angle. Trial turns up to kTidyRangeDeg either way, every other one of those
+// kTidyStepDeg apart first and then the two beside the tidiest (tidySteps; of equal counts
+// among those three, the middle): the tidiest is taken when it has at least kMinTidyParts
+// parts, kTidyGain times and kTidyMargin more than the face's own angle has, and more than
+// the trial turns on either side of that angle. There the face
+// is measured again: by the caliper, an axis it leaves unpaired as pairLeftAxis measures it
+// (on its steps, or a step and the innermost edge that pairs with it); every side must keep
+// an edge along kMinSideSupport of it (either polarity) or lie within kStepAgreePx of its
+// step, and the face must agree with its steps. That measurement replaces the face.
+void PositionStage::turnToTidySteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
+                                    Worker& w, position::CaliperResult& sides) const {
+  bool overGap[4];
+  if (!dots_.valid() || *std::min_element(sides.support.begin(), sides.support.end()) >= kTidyBelowSupport ||
+      sidesOverGaps(cand, sides, overGap) < kMinSidesOverGaps)
+    return;
+  const int now = tidySteps(cand, sides, 0);
+  // No turn can gain enough over a face whose steps are tidy already.
+  if (kTidyGain * now > 4 * position::kStepSegments || now + kTidyMargin > 4 * position::kStepSegments) return;
+  // Every other trial turn first, then the two beside the tidiest of them.
+  int best = now, coarse = 0;
+  for (int i = -kTidySteps; i <= kTidySteps; i += 2)
+    if (const int tidy = i == 0 ? now : tidySteps(cand, sides, i * kTidyStepDeg); tidy > best) {
+      best = tidy;
+      coarse = i;
+    }
+  if (best < kMinTidyParts) return;
+  int from = coarse, to = coarse;
+  for (const int i : {coarse - 1, coarse + 1}) {
+    if (std::abs(i) > kTidySteps) continue;
+    const int tidy = i == 0 ? now : tidySteps(cand, sides, i * kTidyStepDeg);
+    if (tidy > best) {
+      best = tidy;
+      from = to = i;
+    } else if (tidy == best) {
+      from = std::min(from, i);
+      to = std::max(to, i);
+    }
+  }
+  if (best < kTidyGain * now || best - now < kTidyMargin) return;
+  // A part's step may come and go with a quarter of a degree: the tidiest must beat the trial
+  // turns beside the face's angle as well.
+  for (const int i : {-1, 1})
+    if (tidySteps(cand, sides, i * kTidyStepDeg) >= best) return;
+  contour::Pose2 at = sides.pose;
+  at.angleDeg += 0.5 * (from + to) * kTidyStepDeg;
+  position::CaliperParams near = cp;
+  near.rangePx = kNearStepPx;
+  position::CaliperResult t =
+      position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, near, w.caliper);
+  for (int axis = 0; axis < 2; ++axis)
+    if (!t.measured[axis] && !pairOnSteps(cand, near, w, t, axis)) return;
+  position::CaliperParams either = near;
+  either.ignorePolarity = true;
+  for (int k = 0; k < 4; ++k) {
+    t.support[k] = std::max(t.support[k], position::sideSupport(gx_, gy_, t.pose, t.width, t.height, k, 0.0, either));
+    if (t.support[k] < kMinSideSupport && !(std::abs(sideStep(cand, t, k, nearStepParams_)) <= kStepAgreePx)) return;
+  }
+  if (!agreesWithSteps(cand, cp, w, t)) return;
+  sides = t;
 }
 
 // Support of a straight line segment in the dilated code image: the best fraction of its

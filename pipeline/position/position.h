@@ -111,11 +111,15 @@ class PositionStage {
   double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts, bool mayOutvote) const;
   double lineTurnDeg(const Candidate& cand, const position::CaliperResult& r, bool mayOutvote) const;
   bool linesStraighter(const Candidate& cand, double was, const position::CaliperResult& after) const;
-  void turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+  bool turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                      position::CaliperResult& sides, bool isolated) const;
+  int sidesOverGaps(const Candidate& cand, const position::CaliperResult& r, bool* overGap) const;
+  int tidySteps(const Candidate& cand, const position::CaliperResult& r, double turn) const;
+  void turnToTidySteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+                       position::CaliperResult& sides) const;
   bool sizeFits(const position::CaliperResult& r, int axis, int model, double x, double y,
                 const position::CaliperParams& cp) const;
-  bool rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k) const;
+  bool rimOffPlane(const Candidate& cand, const position::CaliperResult& r, int k, double depthPx) const;
   double deepStep(const Candidate& cand, const position::CaliperResult& r, int k) const;
   double pairedStep(const Candidate& cand, const position::CaliperResult& r, int k, double expected) const;
   double edgeForPair(const position::CaliperResult& r, int k, double known, int model,
@@ -129,6 +133,8 @@ class PositionStage {
                        position::CaliperResult& sides) const;
   bool pairLeftAxis(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                     position::CaliperResult& r) const;
+  bool pairOnSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w, position::CaliperResult& r,
+                   int axis) const;
   bool isSplit(int model, const contour::Pose2& pose) const;
   bool crossesSeam(const Candidate& cand, const position::CaliperResult& sides, const contour::Pose2& pose) const;
   double smallestSidePx() const;

@@ -340,6 +340,20 @@ TEST(PositionOnSimulatedCell, ABoxBesideWedgesOfGapBelowTheCameraIsTurnedByItsSt
   EXPECT_EQ(scenesSucceeding(3333, {405}) + scenesSucceeding(4444, {862}) + scenesSucceeding(2222, {595}), 3);
 }
 
+// Boxes at the point below the left camera, turned 1-2 degrees against their neighbours: the
+// gray image has an edge along parts of the sides only, and the caliper took the neighbours'
+// (1111/824: 2.01 degrees off, 1717/304: 1.57, 6969/732:
+// 1.04, 1212/236: 1.99). Their steps' sides agreed on no turn, nor did the lines (1212/236's
+// turned it too little to be kept). Along each side the parts' steps lie at one offset only
+// at the box's angle: the turn where most of them do turns the faces onto their boxes. A
+// part's step may come and go with a quarter of a degree: 1111/97, a face at its box's angle
+// with 5 of 8 parts there, 10 of 13 a degree off and 10 a quarter of a degree off, stays.
+TEST(PositionOnSimulatedCell, ABoxBelowTheCameraTurnsToWhereItsStepsLieAlongItsSides) {
+  EXPECT_EQ(scenesSucceeding(1111, {824, 97}) + scenesSucceeding(1717, {304}) + scenesSucceeding(6969, {732}) +
+                scenesSucceeding(1212, {236}),
+            5);
+}
+
 // Away from the point below the camera a side wall lies beyond each side, with its edge in the
 // gray image, and the step lines are less sure than the caliper: taken there they turned
 // faces on their boxes 1.0-1.3 degrees off. 1111/148 and 3333/218: faces with fewer than two
@@ -400,6 +414,22 @@ TEST(PositionOnSimulatedCell, AFaceWhoseOwnPolarityPeaksOffItIsPlacedByEitherPol
 // mm away: no box ends so narrow.
 TEST(PositionOnSimulatedCell, ALineThatLeavesAStripNarrowerThanAnyBoxIsNoSeam) {
   EXPECT_EQ(scenesSucceeding(4747, {903}), 1);
+}
+
+// 5858/318: a face 630 mm from the point below the left camera along its short sides, whose
+// gaps that camera sees along their length at a slant: the lines where its sides leave its
+// plane turned it 1.1 degrees off the angle the caliper had right. They count only where that
+// point lies beside a side (or at most as far beyond its ends as it may lie across it).
+TEST(PositionOnSimulatedCell, TheLinesOfASideSeenFromFarBeyondItsEndTurnNothing) {
+  EXPECT_EQ(scenesSucceeding(5858, {318}), 1);
+}
+
+// 6969/342: a box alone on a pallet's boards. A face 61 mm off it, its far side on a board's
+// edge and its near one on a label's, outscored the box's own face (S 0.68 against 0.56). The
+// rim inside that far side is off the face's plane 10 and 25 px in: the face reaches beyond
+// its box.
+TEST(PositionOnSimulatedCell, AFaceThatReachesBeyondItsBoxIsRejected) {
+  EXPECT_EQ(scenesSucceeding(6969, {342}), 1);
 }
 
 // 5555/371: a 400x300 face whose line across its middle, where two 300x200 boxes side by side
