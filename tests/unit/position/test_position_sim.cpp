@@ -342,12 +342,12 @@ TEST(PositionOnSimulatedCell, ABoxBesideWedgesOfGapBelowTheCameraIsTurnedByItsSt
 
 // Boxes at the point below the left camera, turned 1-2 degrees against their neighbours: the
 // gray image has an edge along parts of the sides only, and the caliper took the neighbours'
-// (1111/824: 2.01 degrees off, 1717/304: 1.57, 6969/732:
-// 1.04, 1212/236: 1.99). Their steps' sides agreed on no turn, nor did the lines (1212/236's
-// turned it too little to be kept). Along each side the parts' steps lie at one offset only
-// at the box's angle: the turn where most of them do turns the faces onto their boxes. A
-// part's step may come and go with a quarter of a degree: 1111/97, a face at its box's angle
-// with 5 of 8 parts there, 10 of 13 a degree off and 10 a quarter of a degree off, stays.
+// (1111/824: 2.01 degrees off, 1717/304: 1.57, 6969/732: 1.04, 1212/236: 1.99). Their steps'
+// sides agreed on no turn, nor did the lines (1212/236's turned it too little to be kept).
+// Along each side the parts' steps lie at one offset only at the box's angle: the turn where
+// most of them do turns the faces onto their boxes. A part's step may come and go with a
+// quarter of a degree: 1111/97, a face at its box's angle with 5 of 8 parts there, 10 of 13 a
+// degree off and 10 a quarter of a degree off, stays.
 TEST(PositionOnSimulatedCell, ABoxBelowTheCameraTurnsToWhereItsStepsLieAlongItsSides) {
   EXPECT_EQ(scenesSucceeding(1111, {824, 97}) + scenesSucceeding(1717, {304}) + scenesSucceeding(6969, {732}) +
                 scenesSucceeding(1212, {236}),
