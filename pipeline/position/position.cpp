@@ -677,14 +677,16 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
   // that lies on it (every side's rim inside on the face's plane in the random-dot pair), a
   // line across it is print. One that reaches beyond its box has the box's edge inside it.
   // Smaller boxes side by side may still make up its silhouette.
-  bool onItsBox = isolated && dots_.valid();
-  for (int k = 0; k < 4 && onItsBox; ++k) onItsBox = !rimOffPlane(cand, sides, k, kNearStepPx);
   // A face with a side whose rim is off its plane kNearStepPx and kOffBoxPx inside reaches
   // beyond its box by more than that: its sides were measured on the box's edge and on print
   // or the boards beside it (a box alone on pallet boards, the face moved over its edge onto
   // a label's edge and a board's).
-  for (int k = 0; k < 4 && dots_.valid(); ++k)
-    if (rimOffPlane(cand, sides, k, kNearStepPx) && rimOffPlane(cand, sides, k, kOffBoxPx)) return false;
+  bool onItsBox = isolated && dots_.valid();
+  for (int k = 0; k < 4 && dots_.valid(); ++k) {
+    if (!rimOffPlane(cand, sides, k, kNearStepPx)) continue;
+    if (rimOffPlane(cand, sides, k, kOffBoxPx)) return false;
+    onItsBox = false;
+  }
   if (isSplit(cand.modelIndex, pose) || (!onItsBox && crossesSeam(cand, sides, pose))) return false;
   // The face's score: S where it was measured, when that is above S's peak (a candidate far
   // off its box has the peak at the edge of its window, and the sides moved the face beyond
@@ -1016,8 +1018,10 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
 }
 
 // Which sides of `r` lie over a gap the left camera looks down (as lineTurnDeg says), in
-// `overGap`; how many.
+// `overGap` (if given); how many.
 int PositionStage::sidesOverGaps(const Candidate& cand, const position::CaliperResult& r, bool* overGap) const {
+  bool over[4];
+  if (!overGap) overGap = over;
   static constexpr double kOutX[4] = {1, 0, -1, 0}, kOutY[4] = {0, 1, 0, -1};
   const double ang = deg2rad(r.pose.angleDeg), c = std::cos(ang), sn = std::sin(ang);
   const double reach = kGapViewTan * (cam_.centreInRobot.z - cand.z);
@@ -1063,17 +1067,24 @@ double PositionStage::lineTurnDeg(const Candidate& cand, const position::Caliper
 
 namespace {
 
+// The parts of a side that have a step, sorted, into `v`; how many; their median in `median`
+// (the mean of the middle two for an even count; 0 for none).
+int sortedSteps(const std::array<double, position::kStepSegments>& parts, double* v, double& median) {
+  int n = 0;
+  for (double s : parts)
+    if (std::isfinite(s)) v[n++] = s;
+  insertionSort(v, v + n, std::less<double>());  // at most kStepSegments values
+  median = n == 0 ? 0.0 : n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  return n;
+}
+
 // How far the steps of a side (at least 3 parts) scatter about their median: the mean
 // absolute deviation, pixels; NaN with fewer parts. Straight along a side that lies along its
 // step, they scatter by a few tenths of a pixel.
 double stepScatter(const std::array<double, position::kStepSegments>& parts) {
-  double v[position::kStepSegments];
-  int n = 0;
-  for (double s : parts)
-    if (std::isfinite(s)) v[n++] = s;
+  double v[position::kStepSegments], median;
+  const int n = sortedSteps(parts, v, median);
   if (n < 3) return std::numeric_limits<double>::quiet_NaN();
-  insertionSort(v, v + n, std::less<double>());  // at most kStepSegments values
-  const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
   double sum = 0;
   for (int i = 0; i < n; ++i) sum += std::abs(v[i] - median);
   return sum / n;
@@ -1215,13 +1226,9 @@ int PositionStage::tidySteps(const Candidate& cand, const position::CaliperResul
   int tidy = 0;
   for (int k = 0; k < 4; ++k) {
     const auto parts = position::sideSteps(dots_, top_, cand.z, at, r.width, r.height, k, nearStepParams_, 2);
-    double v[position::kStepSegments];
-    int n = 0;
-    for (double step : parts)
-      if (std::isfinite(step)) v[n++] = step;
+    double v[position::kStepSegments], median;
+    const int n = sortedSteps(parts, v, median);
     if (n < 2) continue;
-    insertionSort(v, v + n, std::less<double>());  // at most kStepSegments values
-    const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
     for (int i = 0; i < n; ++i) tidy += std::abs(v[i] - median) <= kTidyPx;
   }
   return tidy;
@@ -1244,29 +1251,35 @@ int PositionStage::tidySteps(const Candidate& cand, const position::CaliperResul
 // step, and the face must agree with its steps. That measurement replaces the face.
 void PositionStage::turnToTidySteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
                                     Worker& w, position::CaliperResult& sides) const {
-  bool overGap[4];
   if (!dots_.valid() || *std::min_element(sides.support.begin(), sides.support.end()) >= kTidyBelowSupport ||
-      sidesOverGaps(cand, sides, overGap) < kMinSidesOverGaps)
+      sidesOverGaps(cand, sides) < kMinSidesOverGaps)
     return;
-  const int now = tidySteps(cand, sides, 0);
+  // The count at trial turn i * kTidyStepDeg, each counted once.
+  std::array<int, 2 * kTidySteps + 1> counted;
+  counted.fill(-1);
+  auto tidyAt = [&](int i) {
+    int& c = counted[static_cast<size_t>(i + kTidySteps)];
+    if (c < 0) c = tidySteps(cand, sides, i * kTidyStepDeg);
+    return c;
+  };
+  const int now = tidyAt(0);
   // No turn can gain enough over a face whose steps are tidy already.
   if (kTidyGain * now > 4 * position::kStepSegments || now + kTidyMargin > 4 * position::kStepSegments) return;
   // Every other trial turn first, then the two beside the tidiest of them.
   int best = now, coarse = 0;
   for (int i = -kTidySteps; i <= kTidySteps; i += 2)
-    if (const int tidy = i == 0 ? now : tidySteps(cand, sides, i * kTidyStepDeg); tidy > best) {
-      best = tidy;
+    if (tidyAt(i) > best) {
+      best = tidyAt(i);
       coarse = i;
     }
   if (best < kMinTidyParts) return;
   int from = coarse, to = coarse;
   for (const int i : {coarse - 1, coarse + 1}) {
     if (std::abs(i) > kTidySteps) continue;
-    const int tidy = i == 0 ? now : tidySteps(cand, sides, i * kTidyStepDeg);
-    if (tidy > best) {
-      best = tidy;
+    if (tidyAt(i) > best) {
+      best = tidyAt(i);
       from = to = i;
-    } else if (tidy == best) {
+    } else if (tidyAt(i) == best) {
       from = std::min(from, i);
       to = std::max(to, i);
     }
@@ -1274,8 +1287,7 @@ void PositionStage::turnToTidySteps(const Candidate& cand, const ModelConfig& m,
   if (best < kTidyGain * now || best - now < kTidyMargin) return;
   // A part's step may come and go with a quarter of a degree: the tidiest must beat the trial
   // turns beside the face's angle as well.
-  for (const int i : {-1, 1})
-    if (tidySteps(cand, sides, i * kTidyStepDeg) >= best) return;
+  if (tidyAt(-1) >= best || tidyAt(1) >= best) return;
   contour::Pose2 at = sides.pose;
   at.angleDeg += 0.5 * (from + to) * kTidyStepDeg;
   position::CaliperParams near = cp;

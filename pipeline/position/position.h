@@ -113,7 +113,7 @@ class PositionStage {
   bool linesStraighter(const Candidate& cand, double was, const position::CaliperResult& after) const;
   bool turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                      position::CaliperResult& sides, bool isolated) const;
-  int sidesOverGaps(const Candidate& cand, const position::CaliperResult& r, bool* overGap) const;
+  int sidesOverGaps(const Candidate& cand, const position::CaliperResult& r, bool* overGap = nullptr) const;
   int tidySteps(const Candidate& cand, const position::CaliperResult& r, double turn) const;
   void turnToTidySteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
                        position::CaliperResult& sides) const;
