@@ -107,6 +107,9 @@ int similarityRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const
 // (on sparse edge images most of the work).
 void similarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
                    cv::Mat& out, std::span<const int> extents = {});
+// A window at most this wide is summed this many columns at a time: a point whose run of that
+// many columns lies inside the planes takes the fast path.
+constexpr int kNarrowMapColumns = 32;
 void similarityMapRef(const cv::Mat& dilated, const MatchRule& rule, std::span<const PlacedPoint> pts,
                       cv::Rect window, cv::Mat& out);
 
@@ -119,6 +122,21 @@ inline bool bilinear(const cv::Mat& m, double x, double y, double& v) {
   const float* r0 = m.ptr<float>(y0) + x0;
   const float* r1 = m.ptr<float>(y0 + 1) + x0;
   v = (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
+  return true;
+}
+
+// The bilinear samples of two images of one size at (x, y), as bilinear() gives them: the
+// weights are found once (a gradient's two components).
+inline bool bilinear2(const cv::Mat& a, const cv::Mat& b, double x, double y, double& va, double& vb) {
+  if (!(x >= 0 && y >= 0 && x < a.cols - 1 && y < a.rows - 1)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0, gx = 1 - fx, gy = 1 - fy;
+  const float* a0 = a.ptr<float>(y0) + x0;
+  const float* a1 = a.ptr<float>(y0 + 1) + x0;
+  const float* b0 = b.ptr<float>(y0) + x0;
+  const float* b1 = b.ptr<float>(y0 + 1) + x0;
+  va = gy * (gx * a0[0] + fx * a0[1]) + fy * (gx * a1[0] + fx * a1[1]);
+  vb = gy * (gx * b0[0] + fx * b0[1]) + fy * (gx * b1[0] + fx * b1[1]);
   return true;
 }
 

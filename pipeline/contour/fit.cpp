@@ -23,7 +23,7 @@ double findEdge(const cv::Mat& gx, const cv::Mat& gy, double qx, double qy, doub
   for (int i = 0; i <= 2 * n; ++i) {
     const double t = (i - n) * kStepPx;
     double vx, vy;
-    if (!bilinear(gx, qx + t * nx, qy + t * ny, vx) || !bilinear(gy, qx + t * nx, qy + t * ny, vy)) continue;
+    if (!bilinear2(gx, gy, qx + t * nx, qy + t * ny, vx, vy)) continue;
     double along = vx * nx + vy * ny;
     if (p.ignorePolarity) along = std::abs(along);
     const double mag = std::hypot(vx, vy);

@@ -88,32 +88,62 @@ namespace {
 // A map at most this wide (the positioning's search windows) is summed kNarrowMap columns at
 // a time: a point whose run lies inside its plane row adds it with a fixed trip count, which
 // the compiler turns into a few vector adds; only runs at the image border are clipped.
-constexpr int kNarrowMap = 32;
+constexpr int kNarrowMap = kNarrowMapColumns;
+// Wider maps are summed this many columns at a time.
+constexpr int kWideBlock = 1024;
+// The runs are summed in bytes, 16 columns to a vector add and no widening, and a block's
+// byte sums go to the map's 16-bit ones every this many points, before a byte can overflow.
+constexpr int kByteRun = 255;
+
+// Rows of a narrow map summed at once: each point adds its run to every row of the block in
+// turn, down its plane (one pointer step per row), before the next point.
+constexpr int kNarrowRows = 32;
 
 void narrowSimilarityMap(const cv::Mat& responses, int imageRows, std::span<const PlacedPoint> pts, cv::Rect window,
                          cv::Mat& out, std::span<const int> extents) {
   const int cols = responses.cols;
-  alignas(16) std::uint16_t acc[kNarrowMap];
-  for (int r = 0; r < window.height; ++r) {
-    std::fill_n(acc, kNarrowMap, std::uint16_t{0});
+  const size_t step = responses.step[0];
+  alignas(16) std::uint8_t part[kNarrowRows][kNarrowMap];
+  for (int r0 = 0; r0 < window.height; r0 += kNarrowRows) {
+    const int rows = std::min(kNarrowRows, window.height - r0);
+    std::fill_n(&part[0][0], kNarrowRows * kNarrowMap, std::uint8_t{0});
+    auto flush = [&] {
+      for (int r = 0; r < rows; ++r) {
+        std::uint16_t* o = out.ptr<std::uint16_t>(r0 + r);
+        for (int c = 0; c < window.width; ++c) o[c] = static_cast<std::uint16_t>(o[c] + part[r][c]);
+      }
+      std::fill_n(&part[0][0], kNarrowRows * kNarrowMap, std::uint8_t{0});
+    };
+    int inPart = 0;
     for (const PlacedPoint& p : pts) {
-      const int y = window.y + r + p.dy;
-      if (y < 0 || y >= imageRows) continue;
+      // The block's rows whose plane row lies in the image.
+      const int y0 = window.y + r0 + p.dy;
+      const int ra = std::max(0, -y0), rb = std::min(rows, imageRows - y0);
+      if (ra >= rb) continue;
       const int x0 = window.x + p.dx;
-      const int plane = (p.code & 7) * imageRows + y;
-      if (!extents.empty() && (x0 + window.width <= extents[2 * static_cast<size_t>(plane)] ||
-                               x0 >= extents[2 * static_cast<size_t>(plane) + 1]))
-        continue;  // no one in the run
-      const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
+      const int plane = (p.code & 7) * imageRows + y0;  // of the block's first row
+      const std::uint8_t* src = responses.ptr<std::uint8_t>(plane + ra);  // row r at src + (r - ra) * step
       if (x0 >= 0 && x0 + kNarrowMap <= cols) {
-        const std::uint8_t* run = src + x0;
-        for (int c = 0; c < kNarrowMap; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + run[c]);
+        for (int r = ra; r < rb; ++r) {
+          if (!extents.empty() && (x0 + window.width <= extents[2 * static_cast<size_t>(plane + r)] ||
+                                   x0 >= extents[2 * static_cast<size_t>(plane + r) + 1]))
+            continue;  // no one in the run
+          const std::uint8_t* run = src + static_cast<size_t>(r - ra) * step + x0;
+          for (int c = 0; c < kNarrowMap; ++c) part[r][c] = static_cast<std::uint8_t>(part[r][c] + run[c]);
+        }
       } else {
         const int c0 = std::max(0, -x0), c1 = std::min(window.width, cols - x0);
-        for (int c = c0; c < c1; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + src[x0 + c]);
+        for (int r = ra; r < rb; ++r) {
+          const std::uint8_t* row = src + static_cast<size_t>(r - ra) * step;
+          for (int c = c0; c < c1; ++c) part[r][c] = static_cast<std::uint8_t>(part[r][c] + row[x0 + c]);
+        }
+      }
+      if (++inPart == kByteRun) {
+        flush();
+        inPart = 0;
       }
     }
-    std::copy_n(acc, window.width, out.ptr<std::uint16_t>(r));
+    if (inPart > 0) flush();
   }
 }
 
@@ -130,24 +160,39 @@ void similarityMap(const cv::Mat& responses, int imageRows, std::span<const Plac
     narrowSimilarityMap(responses, imageRows, pts, window, out, extents);
     return;
   }
-  // Row of the map outer, points inner: the accumulator row stays in L1 while each point adds
-  // a contiguous run of its response plane (the linemod "linearised response" idea).
+  // Row of the map outer, points inner: the block's sums stay in L1 while each point adds a
+  // contiguous run of its response plane (the linemod "linearised response" idea).
+  alignas(16) std::uint8_t part[kWideBlock];
   for (int r = 0; r < window.height; ++r) {
-    std::uint16_t* acc = out.ptr<std::uint16_t>(r);
-    for (const PlacedPoint& p : pts) {
-      const int y = window.y + r + p.dy;
-      if (y < 0 || y >= imageRows) continue;
-      const int x0 = window.x + p.dx;
-      const int plane = (p.code & 7) * imageRows + y;
-      int lo = 0, hi = cols;  // the columns of the plane row that may hold ones
-      if (!extents.empty()) {
-        lo = extents[2 * static_cast<size_t>(plane)];
-        hi = extents[2 * static_cast<size_t>(plane) + 1];
+    std::uint16_t* row = out.ptr<std::uint16_t>(r);
+    for (int b0 = 0; b0 < window.width; b0 += kWideBlock) {
+      const int b1 = std::min(window.width, b0 + kWideBlock);
+      std::fill(part, part + (b1 - b0), std::uint8_t{0});
+      auto flush = [&] {
+        for (int c = b0; c < b1; ++c) row[c] = static_cast<std::uint16_t>(row[c] + part[c - b0]);
+        std::fill(part, part + (b1 - b0), std::uint8_t{0});
+      };
+      int inPart = 0;
+      for (const PlacedPoint& p : pts) {
+        const int y = window.y + r + p.dy;
+        if (y < 0 || y >= imageRows) continue;
+        const int x0 = window.x + p.dx;
+        const int plane = (p.code & 7) * imageRows + y;
+        int lo = 0, hi = cols;  // the columns of the plane row that may hold ones
+        if (!extents.empty()) {
+          lo = extents[2 * static_cast<size_t>(plane)];
+          hi = extents[2 * static_cast<size_t>(plane) + 1];
+        }
+        const int c0 = std::max(b0, lo - x0), c1 = std::min(b1, hi - x0);
+        if (c0 >= c1) continue;
+        const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
+        for (int c = c0; c < c1; ++c) part[c - b0] = static_cast<std::uint8_t>(part[c - b0] + src[x0 + c]);
+        if (++inPart == kByteRun) {
+          flush();
+          inPart = 0;
+        }
       }
-      const int c0 = std::max(0, lo - x0), c1 = std::min(window.width, hi - x0);
-      if (c0 >= c1) continue;
-      const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
-      for (int c = c0; c < c1; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + src[x0 + c]);
+      if (inPart > 0) flush();
     }
   }
 }

@@ -96,6 +96,52 @@ void SilhouetteSearch::configure(const std::vector<SilhouetteModel>& models, dou
   }
 }
 
+// Lane `l` of `lanes`: its share of the coarse codes, in order, over `box` of the mask; per cell
+// the best S and the first code that reached it.
+void SilhouetteSearch::coarseLane(int l, int lanes, int maskRows, cv::Rect box) {
+  Lane& lane = lanes_[static_cast<size_t>(l)];
+  // Views of grow-only buffers, filled with operator= (Mat::setTo allocates per call).
+  cv::Mat best = grownView(lane.best, box.size(), CV_32F), bestAngle = grownView(lane.bestAngle, box.size(), CV_32S);
+  cv::Mat map = grownView(lane.map, box.size(), CV_16UC1);
+  best = cv::Scalar::all(0);
+  bestAngle = cv::Scalar::all(-1);
+  const size_t first = coarseCodes_.size() * static_cast<size_t>(l) / static_cast<size_t>(lanes);
+  const size_t last = coarseCodes_.size() * static_cast<size_t>(l + 1) / static_cast<size_t>(lanes);
+  for (size_t j = first; j < last; ++j) {
+    const Code& cc = coarseCodes_[j];
+    const size_t m = static_cast<size_t>(cc.model);
+    const double k = static_cast<double>(outlines_[m].points.size());
+    contour::placeTemplate(outlines_[m].points, cc.angle * models_[m].periodDeg / angleCount_[m], 1.0, lane.placed);
+    contour::similarityMap(responses_, maskRows, lane.placed, box, map, extents_);
+    for (int r = 0; r < box.height; ++r) {
+      const std::uint16_t* s = map.ptr<std::uint16_t>(r);
+      float* b = best.ptr<float>(r);
+      int* ba = bestAngle.ptr<int>(r);
+      for (int c = 0; c < box.width; ++c) {
+        const float v = static_cast<float>(s[c] / k);
+        if (v > b[c]) {
+          b[c] = v;
+          ba[c] = cc.code;
+        }
+      }
+    }
+  }
+}
+
+class SilhouetteSearch::CoarseLoop : public cv::ParallelLoopBody {
+ public:
+  CoarseLoop(SilhouetteSearch& search, int maskRows, cv::Rect box) : search_(search), maskRows_(maskRows), box_(box) {}
+  void operator()(const cv::Range& r) const override {
+    const int lanes = static_cast<int>(search_.lanes_.size());
+    for (int l = r.start; l < r.end; ++l) search_.coarseLane(l, lanes, maskRows_, box_);
+  }
+
+ private:
+  SilhouetteSearch& search_;
+  int maskRows_;
+  cv::Rect box_;
+};
+
 void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double minInside, std::vector<Hypothesis>& out) {
   out.clear();
   const cv::Rect box = cv::boundingRect(mask);
@@ -103,40 +149,40 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
   contour::computeEdgeCodes(mask, 100.0f, false, gx_, gy_, codes_);
   contour::dilateCodes(codes_, 1, dilated_);
   contour::computeResponses(dilated_, rule_, responses_, &extents_);
-  // Views of grow-only buffers, filled with operator= (Mat::setTo allocates per call).
-  cv::Mat best = grownView(best_, box.size(), CV_32F), bestAngle = grownView(bestAngle_, box.size(), CV_32S);
-  cv::Mat map = grownView(map_, box.size(), CV_16UC1);
-  best = cv::Scalar::all(0);
-  bestAngle = cv::Scalar::all(-1);
-  // Coarse: every rotation at the nominal size; per cell the best (model, angle).
+  // Coarse: every rotation at the nominal size; per cell the best (model, angle) code, the
+  // first one in code order where several are best. The codes are split in order among the
+  // lanes, each with its own maps; the lanes' maps are merged in order, so the result is the
+  // same for any number of threads.
   std::vector<int>& angleCount = angleCount_;
   angleCount.assign(models_.size(), 0);
-  int code = 0;
-  for (size_t m = 0; m < models_.size(); ++m) {
+  coarseCodes_.clear();
+  for (size_t m = 0, code = 0; m < models_.size(); ++m) {
     const int n = std::max(1, static_cast<int>(std::lround(models_[m].periodDeg / coarseStep_)));
     angleCount[m] = n;
-    if (!enabled_.empty() && !enabled_[m]) {
-      code += n;
-      continue;
-    }
-    const double k = static_cast<double>(outlines_[m].points.size());
-    for (int i = 0; i < n; ++i, ++code) {
-      contour::placeTemplate(outlines_[m].points, i * models_[m].periodDeg / n, 1.0, placed_);
-      contour::similarityMap(responses_, mask.rows, placed_, box, map, extents_);
-      for (int r = 0; r < box.height; ++r) {
-        const std::uint16_t* s = map.ptr<std::uint16_t>(r);
-        float* b = best.ptr<float>(r);
-        int* ba = bestAngle.ptr<int>(r);
-        for (int c = 0; c < box.width; ++c) {
-          const float v = static_cast<float>(s[c] / k);
-          if (v > b[c]) {
-            b[c] = v;
-            ba[c] = code;
-          }
-        }
-      }
-    }
+    for (int i = 0; i < n; ++i, ++code)
+      if (enabled_.empty() || enabled_[m]) coarseCodes_.push_back({static_cast<int>(m), i, static_cast<int>(code)});
   }
+  const int lanes = std::clamp(std::min(cv::getNumThreads(), kMaxLanes), 1, std::max(1, static_cast<int>(coarseCodes_.size())));
+  lanes_.resize(static_cast<size_t>(lanes));
+  const CoarseLoop loop(*this, mask.rows, box);
+  if (lanes > 1)
+    cv::parallel_for_(cv::Range(0, lanes), loop, lanes);
+  else
+    loop(cv::Range(0, 1));
+  cv::Mat best = lanes_[0].best(cv::Rect(cv::Point(), box.size()));
+  cv::Mat bestAngle = lanes_[0].bestAngle(cv::Rect(cv::Point(), box.size()));
+  for (size_t l = 1; l < lanes_.size(); ++l)
+    for (int r = 0; r < box.height; ++r) {
+      float* b = best.ptr<float>(r);
+      int* ba = bestAngle.ptr<int>(r);
+      const float* lb = lanes_[l].best.ptr<float>(r);
+      const int* la = lanes_[l].bestAngle.ptr<int>(r);
+      for (int c = 0; c < box.width; ++c)
+        if (lb[c] > b[c]) {
+          b[c] = lb[c];
+          ba[c] = la[c];
+        }
+    }
   // Local maxima of the coarse map, each refined over sizes, fine angles and +-1 cell.
   const float floorScore = static_cast<float>(minBoundary);
   for (int r = 0; r < box.height; ++r)
@@ -167,10 +213,11 @@ void SilhouetteSearch::search(const cv::Mat& mask, double minBoundary, double mi
         for (double da = -coarseStep_ / 2; da <= coarseStep_ / 2 + 1e-9; da += fineStep_ / 2) {
           contour::placeTemplate(outlines_[m].points, coarseAngle + da, s, placed_);
           const double k = static_cast<double>(placed_.size());
+          contour::similarityMap(responses_, mask.rows, placed_, cv::Rect(box.x + c - 1, box.y + r - 1, 3, 3), cells_,
+                                 extents_);
           for (int dr = -1; dr <= 1; ++dr)
             for (int dc = -1; dc <= 1; ++dc) {
-              const double score =
-                  contour::similarityRef(dilated_, rule_, placed_, box.x + c + dc, box.y + r + dr) / k;
+              const double score = cells_.at<std::uint16_t>(dr + 1, dc + 1) / k;
               if (score > h.boundary + 1e-9) {
                 h.boundary = score;
                 sc = sr = sa = ss = 0;

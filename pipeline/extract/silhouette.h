@@ -49,7 +49,8 @@ class SilhouetteSearch {
   // fraction >= minInside (minInside - 0.05 for one whose boundary fraction is >= 0.95: a box
   // alone on its layer, its blob eaten into along a side): coarse search over every rotation at
   // the nominal size, then each local maximum refined over the sizes, the fine angle step and
-  // +-1 cell. Not sorted.
+  // +-1 cell. Not sorted. The coarse rotations are shared among OpenCV's threads; the result
+  // does not depend on their number.
   void search(const cv::Mat& mask, double minBoundary, double minInside, std::vector<Hypothesis>& out);
 
   // Restricts search() to the models whose entry is true (empty: all models).
@@ -65,11 +66,25 @@ class SilhouetteSearch {
   std::vector<bool> enabled_;
   double coarseStep_ = 4, fineStep_ = 2;
   contour::MatchRule rule_{1, false};
+  // A coarse search's share of the codes: its own maps (grow only) and placed template.
+  struct Lane {
+    cv::Mat map, best, bestAngle;
+    std::vector<contour::PlacedPoint> placed;
+  };
+  // A coarse (model, angle) of the search, and its number among all models' angles.
+  struct Code {
+    int model, angle, code;
+  };
+  static constexpr int kMaxLanes = 8;
+  class CoarseLoop;
+  void coarseLane(int l, int lanes, int maskRows, cv::Rect box);
   // Scratch, reused between scenes.
-  cv::Mat gx_, gy_, codes_, dilated_, responses_, map_, best_, bestAngle_;  // the last three grow only
+  cv::Mat gx_, gy_, codes_, dilated_, responses_, cells_;  // cells_: S of a maximum and the cells around it
   std::vector<int> extents_;  // of responses_' rows
   std::vector<contour::PlacedPoint> placed_;
   std::vector<int> angleCount_;
+  std::vector<Code> coarseCodes_;
+  std::vector<Lane> lanes_;
 };
 
 }  // namespace pv::extract

@@ -438,7 +438,7 @@ void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   if (!eitherValid_ && !rule_.ignorePolarity && std::any_of(group.begin(), group.end(), [](const Candidate* c) {
         return isolatedInRange(*c) || c->score >= kBesideBoundary;
       })) {
-    contour::computeResponses(cdilated_, contour::MatchRule{rule_.codeTolerance, true}, ceither_, &ceitherExtents_);
+    contour::computeResponses(cdilated_, contour::MatchRule{rule_.codeTolerance, true}, ceither_);
     eitherValid_ = true;
   }
 }
@@ -455,6 +455,14 @@ void PositionStage::makeView(double z, const double lo[2], const double hi[2]) {
   top_.size = cv::Size(std::clamp(static_cast<int>((hi[0] - lo[0]) / top_.pxMm) + 1, 16, 4096),
                        std::clamp(static_cast<int>((hi[1] - lo[1]) / top_.pxMm) + 1, 16, 4096));
   const cv::Size vs = top_.size, cs(vs.width / 2, vs.height / 2);
+  // Each worker's fine-search planes, grown now to what the largest face at this resolution
+  // needs (measureFace), whichever worker takes it.
+  double halfDiag = 0;
+  for (const ModelConfig& m : models_) halfDiag = std::max(halfDiag, 0.5 * std::hypot(m.sizeMm[0], m.sizeMm[1]) / top_.pxMm);
+  const int extent = 2 * static_cast<int>(std::ceil(halfDiag)) + 2;
+  for (Worker& w : workers_)
+    grownView(w.planes, cv::Size(contour::kNarrowMapColumns + extent, contour::kDirections * (2 * kFineShiftPx + 2 + extent)),
+              CV_8UC1);
   cv::Mat* views[] = {&mapx_, &mapy_, &view_, &gx_, &gy_, &codes_, &dilated_, &coarse_, &cgx_, &cgy_, &ccodes_,
                       &cdilated_, &cresponses_, &ceither_};
   const int types[] = {CV_32F, CV_32F, CV_8U, CV_32F, CV_32F, CV_8U, CV_8U,
@@ -474,7 +482,7 @@ void PositionStage::makeView(double z, const double lo[2], const double hi[2]) {
   contour::computeEdgeCodes(coarse_, static_cast<float>(0.5 * edgeThreshold_ + 0.5 * params_.minContrast), true, cgx_,
                             cgy_, ccodes_);
   contour::dilateCodes(ccodes_, params_.dilation, cdilated_);
-  contour::computeResponses(cdilated_, rule_, cresponses_, &cextents_);
+  contour::computeResponses(cdilated_, rule_, cresponses_);
 }
 
 bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out) const {
@@ -503,13 +511,13 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     double s = 0, angle = 0;
     cv::Point at;
   };
-  auto coarseSearch = [&](const cv::Mat& planes, const std::vector<int>& extents) {
+  auto coarseSearch = [&](const cv::Mat& planes) {
     w.angleBest.clear();
     w.angleAt.clear();
     auto coarseAt = [&](int k, bool front) {
       contour::placeTemplate(w.coarseTmpl, cand.rz + k * kCoarseStepDeg, 1.0, w.placed);
       cv::Mat map = grownView(w.map, window.size(), CV_16UC1);
-      contour::similarityMap(planes, cdilated_.rows, w.placed, window, map, extents);
+      contour::similarityMap(planes, cdilated_.rows, w.placed, window, map);
       double v = 0;
       cv::Point p;
       cv::minMaxLoc(map, nullptr, &v, nullptr, &p);
@@ -543,7 +551,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
     return Peak{best / static_cast<double>(w.coarseTmpl.size()), cand.rz + (lo + mid) * kCoarseStepDeg,
                 w.angleAt[mid] + window.tl()};
   };
-  Peak peak = coarseSearch(cresponses_, cextents_);
+  Peak peak = coarseSearch(cresponses_);
   if (peak.s <= 0) return false;
   // True/false is decided at the coarse level, where area averaging has halved the noise.
   const double score = peak.s;
@@ -560,7 +568,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   bool fromEither = false;  // the peak is S's of either polarity
   bool placed = true;       // the peak may place the face
   if (score < minScore && isolated && eitherValid_) {
-    const Peak either = coarseSearch(ceither_, ceitherExtents_);
+    const Peak either = coarseSearch(ceither_);
     if (either.s < kIsolatedEitherScore) return false;
     peak = either;
     fineRule.ignorePolarity = true;
@@ -587,7 +595,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   if (fromEither || score >= params_.minScore || cand.score < kBesideBoundary || rule_.ignorePolarity ||
       !eitherValid_)
     return false;
-  const Peak either = coarseSearch(ceither_, ceitherExtents_);
+  const Peak either = coarseSearch(ceither_);
   if (either.s < kReversedPeakScore || (either.at == peak.at && either.angle == peak.angle)) return false;
   const double own = coarseSimilarity(w, rule_, either.angle, either.at);
   if (own < kReversedSideScore) return false;
@@ -604,14 +612,45 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
   const ModelConfig& m = models_[cand.modelIndex];
   const double px = top_.pxMm;
   // Fine: S at full resolution around the coarse peak; the centre of the plateau of its maximum.
+  // S is read off response planes of the fine rule over the part of the view the template
+  // reaches from the window at the fine angles; points beyond the view count nothing.
+  static_assert(kFineAngles == 2 * static_cast<int>(kCoarseStepDeg / kFineStepDeg) + 1);
   double fineBest = -1, sx = 0, sy = 0, sa = 0;
   int ties = 0;
-  for (double da = -kCoarseStepDeg; da <= kCoarseStepDeg + 1e-9; da += kFineStepDeg) {
-    contour::placeTemplate(w.fineTmpl, bestAngle + da, 1.0, w.placed);
+  const cv::Rect fineWindow(2 * bestAt.x - kFineShiftPx - 1, 2 * bestAt.y - kFineShiftPx - 1, 2 * kFineShiftPx + 2,
+                            2 * kFineShiftPx + 2);  // coarse pixel -> its fine block, and the shifts around it
+  int lo[2] = {0, 0}, hi[2] = {0, 0};                // the placed templates' extent
+  for (int i = 0; i < kFineAngles; ++i) {
+    auto& placed = w.finePlaced[static_cast<size_t>(i)];
+    contour::placeTemplate(w.fineTmpl, bestAngle + (i - kFineAngles / 2) * kFineStepDeg, 1.0, placed);
+    for (const contour::PlacedPoint& q : placed) {
+      lo[0] = std::min(lo[0], q.dx);
+      lo[1] = std::min(lo[1], q.dy);
+      hi[0] = std::max(hi[0], q.dx);
+      hi[1] = std::max(hi[1], q.dy);
+    }
+  }
+  // (similarityMap reads a fixed run of columns for a narrow window: room for it on the right.)
+  const cv::Rect planesRect = cv::Rect(fineWindow.x + lo[0], fineWindow.y + lo[1], contour::kNarrowMapColumns + hi[0] - lo[0],
+                                       fineWindow.height + hi[1] - lo[1]) &
+                              cv::Rect(0, 0, dilated_.cols, dilated_.rows);
+  cv::Mat planes;
+  if (!planesRect.empty()) {
+    planes = grownView(w.planes, cv::Size(planesRect.width, contour::kDirections * planesRect.height), CV_8UC1);
+    contour::computeResponses(dilated_(planesRect), fineRule, planes);
+  }
+  const cv::Rect planesWindow = fineWindow - planesRect.tl();
+  for (int i = 0; i < kFineAngles; ++i) {
+    const double da = (i - kFineAngles / 2) * kFineStepDeg;
+    cv::Mat map = grownView(w.map, fineWindow.size(), CV_16UC1);
+    if (planes.empty())
+      map = cv::Scalar::all(0);
+    else
+      contour::similarityMap(planes, planesRect.height, w.finePlaced[static_cast<size_t>(i)], planesWindow, map);
     for (int dy = -kFineShiftPx - 1; dy <= kFineShiftPx; ++dy)
       for (int dx = -kFineShiftPx - 1; dx <= kFineShiftPx; ++dx) {
-        const int x = 2 * bestAt.x + dx, y = 2 * bestAt.y + dy;  // coarse pixel -> its fine block
-        const int s = contour::similarityRef(dilated_, fineRule, w.placed, x, y);
+        const int x = 2 * bestAt.x + dx, y = 2 * bestAt.y + dy;
+        const int s = map.at<std::uint16_t>(y - fineWindow.y, x - fineWindow.x);
         if (s > fineBest) {
           fineBest = s;
           sx = sy = sa = 0;

@@ -80,13 +80,16 @@ class PositionStage {
   void prepareView(const std::vector<const Candidate*>& group);
   void makeView(double z, const double lo[2], const double hi[2]);
   // Scratch of one positioning thread.
+  static constexpr int kFineAngles = 5;  // the fine search's angles, over +-1 coarse step
   struct Worker {
     std::vector<contour::ContourPoint> fineTmpl, coarseTmpl;
     std::vector<contour::PlacedPoint> placed;
+    std::array<std::vector<contour::PlacedPoint>, kFineAngles> finePlaced;
     std::vector<double> angleBest;
     position::CaliperScratch caliper;
     std::vector<cv::Point> angleAt;
-    cv::Mat map;  // grows in place
+    cv::Mat map;     // grows in place
+    cv::Mat planes;  // the fine search's response planes; grows in place
     position::FaceSteps steps;  // per side, the steps' parts agreesWithSteps saw
   };
   class GroupLoop;
@@ -171,7 +174,6 @@ class PositionStage {
   bool viewValid_ = false;  // top_ and its images belong to the scene being positioned
   cv::Mat gray8_, mapx_, mapy_, view_, gx_, gy_, codes_, dilated_;
   cv::Mat coarse_, cgx_, cgy_, ccodes_, cdilated_, cresponses_, ceither_;
-  std::vector<int> cextents_, ceitherExtents_;  // of cresponses_' and ceither_'s rows
   bool eitherValid_ = false;  // ceither_ belongs to the view
   // Steady state without allocation: the view-sized Mats above are views of these grow-only
   // buffers (each worker's map grows in place); orderForPicking's scratch.

@@ -34,7 +34,7 @@ struct SideGeometry {
   double edge(const cv::Mat& gx, const cv::Mat& gy, double along, double t, const CaliperParams& p) const {
     const double x = cx + along * tx + t * ox, y = cy + along * ty + t * oy;
     double vx, vy;
-    if (!contour::bilinear(gx, x, y, vx) || !contour::bilinear(gy, x, y, vy)) return 0;
+    if (!contour::bilinear2(gx, gy, x, y, vx, vy)) return 0;
     double g = vx * ex + vy * ey;
     if (p.ignorePolarity) g = std::abs(g);
     if (g < p.minMagnitude || g * g < 0.5 * (vx * vx + vy * vy)) return 0;

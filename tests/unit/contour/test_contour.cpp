@@ -112,6 +112,64 @@ TEST(Similarity, MapMatchesReferenceIncludingImageBorders) {
   }
 }
 
+// The sums are kept in bytes for up to 255 points at a time: a template of many more points
+// whose counts pass 255 and 510 must still match the reference.
+TEST(Similarity, MapOfATemplateOfManyPointsCountsPastAByte) {
+  cv::Mat dil(90, 120, CV_8UC1);
+  cv::RNG rng(5);
+  rng.fill(dil, cv::RNG::UNIFORM, 0, 256);
+  dil(cv::Rect(30, 20, 60, 45)).setTo(0xff);  // every direction: every point inside counts
+  std::vector<ContourPoint> tmpl;
+  rectangleTemplate(40, 26, 0.1, 0, tmpl);
+  ASSERT_GT(tmpl.size(), 1000u);
+  const MatchRule rule{0, false};
+  cv::Mat resp;
+  std::vector<int> extents;
+  computeResponses(dil, rule, resp, &extents);
+  for (double angle : {0.0, 8.0}) {
+    std::vector<PlacedPoint> pts;
+    placeTemplate(tmpl, angle, 1.0, pts);
+    for (const cv::Rect window : {cv::Rect(-20, -10, 160, 110), cv::Rect(50, 33, 21, 21), cv::Rect(105, 70, 19, 30),
+                                  cv::Rect(40, 15, 25, 70)}) {
+      cv::Mat fast, clipped, ref;
+      similarityMap(resp, dil.rows, pts, window, fast);
+      similarityMap(resp, dil.rows, pts, window, clipped, extents);
+      similarityMapRef(dil, rule, pts, window, ref);
+      EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle << ", window " << window;
+      EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", window " << window << ", clipped to the extents";
+    }
+    cv::Mat ref;
+    similarityMapRef(dil, rule, pts, cv::Rect(50, 33, 21, 21), ref);
+    double most = 0;
+    cv::minMaxLoc(ref, nullptr, &most);
+    EXPECT_GT(most, 2 * 255) << "angle " << angle;
+  }
+}
+
+TEST(Bilinear, BothImagesAtOnceAreTheSamplesOfEach) {
+  cv::Mat a(37, 53, CV_32F), b(37, 53, CV_32F);
+  cv::RNG rng(9);
+  rng.fill(a, cv::RNG::UNIFORM, -500, 500);
+  rng.fill(b, cv::RNG::UNIFORM, -500, 500);
+  int inside = 0;
+  for (int i = 0; i < 5000; ++i) {
+    const double x = rng.uniform(-2.0, 55.0), y = rng.uniform(-2.0, 39.0);
+    double va = 0, vb = 0, ra = 0, rb = 0;
+    const bool got = bilinear2(a, b, x, y, va, vb);
+    const bool each = bilinear(a, x, y, ra) && bilinear(b, x, y, rb);
+    ASSERT_EQ(got, each) << x << ", " << y;
+    if (!got) continue;
+    ++inside;
+    EXPECT_EQ(va, ra) << x << ", " << y;  // bit for bit: the caliper's results must not move
+    EXPECT_EQ(vb, rb) << x << ", " << y;
+  }
+  EXPECT_GT(inside, 4000);
+  double va = 0, vb = 0, ra = 0;
+  ASSERT_TRUE(bilinear2(a, b, 10, 20, va, vb));
+  ASSERT_TRUE(bilinear(a, 10, 20, ra));
+  EXPECT_EQ(va, a.at<float>(20, 10));
+}
+
 TEST(Similarity, RoundHalfAwayIsLround) {
   for (double v : {0.0, 0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49, -0.49, 7.51, -7.51, 1234.5, -1234.5, 1e9 + 0.5})
     EXPECT_EQ(roundHalfAway(v), std::lround(v)) << v;

@@ -191,6 +191,45 @@ TEST(Silhouette, ABoxAloneWithAShrunkenBlobIsKept) {
   EXPECT_NEAR(best.r, 39.5, 1.0);
 }
 
+// The coarse search's rotations are shared among threads: its hypotheses are the same,
+// bit for bit, on any number of them (ties between rotations included).
+TEST(Silhouette, TheSameHypothesesOnAnyNumberOfThreads) {
+  extract::SilhouetteSearch search;
+  search.configure({extract::SilhouetteModel{30, 20, 180}, extract::SilhouetteModel{20, 15, 180}}, 4, 2,
+                   {0.98, 1.0, 1.02});
+  cv::Mat mask(120, 140, CV_8U, cv::Scalar(0));
+  cv::rectangle(mask, cv::Rect(10, 10, 30, 20), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(mask, cv::Rect(40, 10, 30, 20), cv::Scalar(255), cv::FILLED);  // touching the first
+  cv::rectangle(mask, cv::Rect(12, 34, 20, 15), cv::Scalar(255), cv::FILLED);
+  const cv::Point2f centre(95, 75);
+  cv::Point2f corners[4];
+  cv::RotatedRect(centre, cv::Size2f(30, 20), 23).points(corners);
+  std::vector<cv::Point> poly(corners, corners + 4);
+  cv::fillConvexPoly(mask, poly, cv::Scalar(255));
+  const int threads = cv::getNumThreads();
+  std::vector<std::vector<extract::Hypothesis>> runs;
+  for (int n : {1, 2, 3}) {
+    cv::setNumThreads(n);
+    runs.emplace_back();
+    search.search(mask, 0.3, 0.6, runs.back());
+  }
+  cv::setNumThreads(threads);
+  ASSERT_GE(runs[0].size(), 4u);
+  for (size_t k = 1; k < runs.size(); ++k) {
+    ASSERT_EQ(runs[k].size(), runs[0].size()) << "threads " << k + 1;
+    for (size_t i = 0; i < runs[0].size(); ++i) {
+      const extract::Hypothesis &a = runs[0][i], &b = runs[k][i];
+      EXPECT_EQ(a.model, b.model);
+      EXPECT_EQ(a.c, b.c);
+      EXPECT_EQ(a.r, b.r);
+      EXPECT_EQ(a.angleDeg, b.angleDeg);
+      EXPECT_EQ(a.scale, b.scale);
+      EXPECT_EQ(a.boundary, b.boundary);
+      EXPECT_EQ(a.inside, b.inside);
+    }
+  }
+}
+
 TEST(Extract, EmptyPalletGivesNoCandidate) {
   Cloud c;
   cv::Point2d lo, hi;
