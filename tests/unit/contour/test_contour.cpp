@@ -22,6 +22,18 @@ bool sameMat(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && a.type() == b.type() && cv::norm(a, b, cv::NORM_INF) == 0;
 }
 
+// similarityMap over `window`, without and with the rows' extents, against the reference.
+void expectMapMatchesReference(const cv::Mat& dil, const MatchRule& rule, const cv::Mat& resp,
+                               const std::vector<int>& extents, const std::vector<PlacedPoint>& pts, cv::Rect window,
+                               double angle) {
+  cv::Mat fast, clipped, ref;
+  similarityMap(resp, dil.rows, pts, window, fast);
+  similarityMap(resp, dil.rows, pts, window, clipped, extents);
+  similarityMapRef(dil, rule, pts, window, ref);
+  EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle << ", window " << window;
+  EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", window " << window << ", clipped to the extents";
+}
+
 TEST(DirectionCode, QuantizesEightSectors) {
   for (int c = 0; c < 8; ++c) {
     EXPECT_EQ(directionCodeOfAngle(c * 45.0), c);
@@ -97,12 +109,7 @@ TEST(Similarity, MapMatchesReferenceIncludingImageBorders) {
       // windows, summed a fixed run at a time) inside, at either border and past it.
       for (const cv::Rect window : {cv::Rect(-10, 20, 140, 37), cv::Rect(40, 30, 19, 19), cv::Rect(-12, 5, 19, 25),
                                     cv::Rect(95, 60, 32, 40), cv::Rect(110, 10, 19, 19), cv::Rect(3, 2, 1, 7)}) {
-        cv::Mat fast, clipped, ref;
-        similarityMap(resp, dil.rows, pts, window, fast);
-        similarityMap(resp, dil.rows, pts, window, clipped, extents);
-        similarityMapRef(dil, rule, pts, window, ref);
-        EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle << ", window " << window;
-        EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", window " << window << ", clipped to the extents";
+        expectMapMatchesReference(dil, rule, resp, extents, pts, window, angle);
       }
       const cv::Rect window(-10, 20, 140, 37);
       cv::Mat ref;
@@ -131,12 +138,7 @@ TEST(Similarity, MapOfATemplateOfManyPointsCountsPastAByte) {
     placeTemplate(tmpl, angle, 1.0, pts);
     for (const cv::Rect window : {cv::Rect(-20, -10, 160, 110), cv::Rect(50, 33, 21, 21), cv::Rect(105, 70, 19, 30),
                                   cv::Rect(40, 15, 25, 70)}) {
-      cv::Mat fast, clipped, ref;
-      similarityMap(resp, dil.rows, pts, window, fast);
-      similarityMap(resp, dil.rows, pts, window, clipped, extents);
-      similarityMapRef(dil, rule, pts, window, ref);
-      EXPECT_TRUE(sameMat(fast, ref)) << "angle " << angle << ", window " << window;
-      EXPECT_TRUE(sameMat(clipped, ref)) << "angle " << angle << ", window " << window << ", clipped to the extents";
+      expectMapMatchesReference(dil, rule, resp, extents, pts, window, angle);
     }
     cv::Mat ref;
     similarityMapRef(dil, rule, pts, cv::Rect(50, 33, 21, 21), ref);
