@@ -89,9 +89,7 @@ namespace {
 // a time: a point whose run lies inside its plane row adds it with a fixed trip count, which
 // the compiler turns into a few vector adds; only runs at the image border are clipped.
 constexpr int kNarrowMap = kNarrowMapColumns;
-// Wider maps are summed this many columns at a time.
-constexpr int kWideBlock = 1024;
-// The runs are summed in bytes, 16 columns to a vector add and no widening, and a block's
+// A narrow map's runs are summed in bytes, 16 columns to a vector add and no widening, and the
 // byte sums go to the map's 16-bit ones every this many points, before a byte can overflow.
 constexpr int kByteRun = 255;
 
@@ -160,39 +158,24 @@ void similarityMap(const cv::Mat& responses, int imageRows, std::span<const Plac
     narrowSimilarityMap(responses, imageRows, pts, window, out, extents);
     return;
   }
-  // Row of the map outer, points inner: the block's sums stay in L1 while each point adds a
-  // contiguous run of its response plane (the linemod "linearised response" idea).
-  alignas(16) std::uint8_t part[kWideBlock];
+  // Row of the map outer, points inner: the accumulator row stays in L1 while each point adds
+  // a contiguous run of its response plane (the linemod "linearised response" idea).
   for (int r = 0; r < window.height; ++r) {
-    std::uint16_t* row = out.ptr<std::uint16_t>(r);
-    for (int b0 = 0; b0 < window.width; b0 += kWideBlock) {
-      const int b1 = std::min(window.width, b0 + kWideBlock);
-      std::fill(part, part + (b1 - b0), std::uint8_t{0});
-      auto flush = [&] {
-        for (int c = b0; c < b1; ++c) row[c] = static_cast<std::uint16_t>(row[c] + part[c - b0]);
-        std::fill(part, part + (b1 - b0), std::uint8_t{0});
-      };
-      int inPart = 0;
-      for (const PlacedPoint& p : pts) {
-        const int y = window.y + r + p.dy;
-        if (y < 0 || y >= imageRows) continue;
-        const int x0 = window.x + p.dx;
-        const int plane = (p.code & 7) * imageRows + y;
-        int lo = 0, hi = cols;  // the columns of the plane row that may hold ones
-        if (!extents.empty()) {
-          lo = extents[2 * static_cast<size_t>(plane)];
-          hi = extents[2 * static_cast<size_t>(plane) + 1];
-        }
-        const int c0 = std::max(b0, lo - x0), c1 = std::min(b1, hi - x0);
-        if (c0 >= c1) continue;
-        const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
-        for (int c = c0; c < c1; ++c) part[c - b0] = static_cast<std::uint8_t>(part[c - b0] + src[x0 + c]);
-        if (++inPart == kByteRun) {
-          flush();
-          inPart = 0;
-        }
+    std::uint16_t* acc = out.ptr<std::uint16_t>(r);
+    for (const PlacedPoint& p : pts) {
+      const int y = window.y + r + p.dy;
+      if (y < 0 || y >= imageRows) continue;
+      const int x0 = window.x + p.dx;
+      const int plane = (p.code & 7) * imageRows + y;
+      int lo = 0, hi = cols;  // the columns of the plane row that may hold ones
+      if (!extents.empty()) {
+        lo = extents[2 * static_cast<size_t>(plane)];
+        hi = extents[2 * static_cast<size_t>(plane) + 1];
       }
-      if (inPart > 0) flush();
+      const int c0 = std::max(0, lo - x0), c1 = std::min(window.width, hi - x0);
+      if (c0 >= c1) continue;
+      const std::uint8_t* src = responses.ptr<std::uint8_t>(plane);
+      for (int c = c0; c < c1; ++c) acc[c] = static_cast<std::uint16_t>(acc[c] + src[x0 + c]);
     }
   }
 }

@@ -208,7 +208,8 @@ TEST(Silhouette, TheSameHypothesesOnAnyNumberOfThreads) {
   cv::fillConvexPoly(mask, poly, cv::Scalar(255));
   const int threads = cv::getNumThreads();
   std::vector<std::vector<extract::Hypothesis>> runs;
-  for (int n : {1, 2, 3}) {
+  const int counts[] = {2, 3, 1};  // (1 last: with OpenCV's TBB, raising a limit of 1 is refused)
+  for (int n : counts) {
     cv::setNumThreads(n);
     runs.emplace_back();
     search.search(mask, 0.3, 0.6, runs.back());
@@ -216,7 +217,7 @@ TEST(Silhouette, TheSameHypothesesOnAnyNumberOfThreads) {
   cv::setNumThreads(threads);
   ASSERT_GE(runs[0].size(), 4u);
   for (size_t k = 1; k < runs.size(); ++k) {
-    ASSERT_EQ(runs[k].size(), runs[0].size()) << "threads " << k + 1;
+    ASSERT_EQ(runs[k].size(), runs[0].size()) << "threads " << counts[k] << " against " << counts[0];
     for (size_t i = 0; i < runs[0].size(); ++i) {
       const extract::Hypothesis &a = runs[0][i], &b = runs[k][i];
       EXPECT_EQ(a.model, b.model);
