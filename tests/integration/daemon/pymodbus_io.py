@@ -8,6 +8,7 @@ import argparse
 import asyncio
 import json
 import logging
+import socket
 import sys
 
 from pymodbus.datastore import ModbusSequentialDataBlock, ModbusServerContext, ModbusSlaveContext
@@ -28,6 +29,16 @@ async def main():
     ap.add_argument("--port", type=int, default=0)
     args = ap.parse_args()
     logging.disable(logging.CRITICAL)
+    if args.port:
+        # pymodbus waits forever, silently, on a port it cannot bind: say so and stop.
+        probe = socket.socket()
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(("127.0.0.1", args.port))
+        except OSError as e:
+            sys.exit(f"pymodbus_io: cannot listen on port {args.port}: {e}")
+        finally:
+            probe.close()
     store = ModbusSlaveContext(co=LoggingCoils(0, [0] * 100), hr=ModbusSequentialDataBlock(0, [0] * 100))
     context = ModbusServerContext(slaves=store, single=True)
     server = ModbusTcpServer(context, ModbusSocketFramer, None, ("127.0.0.1", args.port), allow_reuse_address=True)

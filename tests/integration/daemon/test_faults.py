@@ -3,6 +3,7 @@
 oversized and binary lines; an idle client; 50 concurrent clients; SIGTERM with a client
 waiting; bad config values. The daemon keeps serving, answers with the documented error,
 and never answers a TRIGGER with another scene's poses."""
+import random
 import socket
 import subprocess
 import threading
@@ -11,11 +12,22 @@ from pvtest import *
 
 
 def free_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
+    """A free TCP port below the ephemeral range, for the I/O module to take later. A port of
+    that range can meanwhile become the source port of some connection (another test's, or
+    the daemon's own attempts to reach the absent module, which can connect to themselves)."""
+    with open("/proc/sys/net/ipv4/ip_local_port_range") as f:
+        low = int(f.read().split()[0])
+    for _ in range(100):
+        p = random.randrange(max(1024, low - 12000), low)
+        s = socket.socket()
+        try:
+            s.bind(("127.0.0.1", p))
+            return p
+        except OSError:
+            continue
+        finally:
+            s.close()
+    fail("no free port below the ephemeral range")
 
 
 def expect_error(reply, name, what):
