@@ -166,10 +166,10 @@ TEST(Bilinear, BothImagesAtOnceAreTheSamplesOfEach) {
     EXPECT_EQ(vb, rb) << x << ", " << y;
   }
   EXPECT_GT(inside, 4000);
-  double va = 0, vb = 0, ra = 0;
-  ASSERT_TRUE(bilinear2(a, b, 10, 20, va, vb));
-  ASSERT_TRUE(bilinear(a, 10, 20, ra));
+  double va = 0, vb = 0;
+  ASSERT_TRUE(bilinear2(a, b, 10, 20, va, vb));  // at a pixel: its values
   EXPECT_EQ(va, a.at<float>(20, 10));
+  EXPECT_EQ(vb, b.at<float>(20, 10));
 }
 
 TEST(Similarity, RoundHalfAwayIsLround) {
