@@ -13,7 +13,8 @@ constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
 constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a layer
 constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
 constexpr double kRepeatShare = 0.3;      // a proposal this close to a known face (share of its width),
-constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate,
+constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate or a found face of a
+constexpr double kSettledScore = 0.7;     // positioning score below this,
 constexpr double kRepeatDeg = 20;         // and this similar in angle repeats it
 constexpr double kProposalOverlap = 0.6;  // share of a proposal that may overlap found faces ...
 constexpr double kSolidScore = 0.95;      // ... of at least this positioning score
@@ -31,10 +32,11 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 
 }  // namespace
 
-bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg) const {
+bool Detector::repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg,
+                       double minScore) const {
   const ModelConfig& m = models_[c.modelIndex];
   for (const Candidate& f : faces)
-    if (f.modelIndex == c.modelIndex && std::hypot(f.x - c.x, f.y - c.y) < radiusMm &&
+    if (f.modelIndex == c.modelIndex && f.score >= minScore && std::hypot(f.x - c.x, f.y - c.y) < radiusMm &&
         angleDiffDeg(f.rz, c.rz, m.symmetryDeg()) < deg)
       return true;
   return false;
@@ -192,10 +194,13 @@ void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<
         kNeighbourInside)
       return;
     // A candidate tried before settles a proposal only if the proposal lies well inside its
-    // search window; a found face or another proposal settles a wider circle.
+    // search window; a found face or another proposal settles a wider circle. A found face of
+    // a low score settles only as a candidate does: its candidate may have lain further off
+    // its box than the search window reaches, so that the search settled on print and a
+    // gap's far flank beside it, and the proposal from its neighbour may start at the box.
     const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
-    if (repeats(n, found_, wide, kRepeatDeg) || repeats(n, out, wide, kRepeatDeg) ||
-        repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
+    if (repeats(n, found_, wide, kRepeatDeg, kSettledScore) || repeats(n, found_, kTriedRadiusMm, kRepeatDeg) ||
+        repeats(n, out, wide, kRepeatDeg) || repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
       return;
     n.z = extract.measureHeight(n);  // its own height, not its neighbour's
     out.push_back(n);

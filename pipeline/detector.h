@@ -71,8 +71,10 @@ class Detector {
   Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
            bool oneModelPerLayer, std::vector<int> cellIndex);
   Candidate faceOf(const Detection& d) const;
-  // Whether a face of c's model lies within radiusMm and deg (under the model's symmetry).
-  bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg) const;
+  // Whether a face of c's model with a score of at least minScore lies within radiusMm and deg
+  // (under the model's symmetry).
+  bool repeats(const Candidate& c, const std::vector<Candidate>& faces, double radiusMm, double deg,
+               double minScore = 0) const;
   bool overlapsFound(const Candidate& c) const;
   double overlapMm2(const Candidate& c, const Candidate& f) const;
   // Positioning of the first candidates (in candidates_), then the residual rounds and the

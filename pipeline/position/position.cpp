@@ -104,8 +104,10 @@ constexpr double kLineTurnLeftShare = 0.5;  // of a turn by the lines, what they
 // A gap 10 mm wide between boxes 150 mm high shows its floor below 0.067.
 constexpr double kGapViewTan = 0.07;
 constexpr int kMinSidesOverGaps = 2;
+// A face whose weakest side has an edge along less than this share of it may be turned by the
+// lines where its steps show too small a turn (turnWithSteps), or by trial turns.
+constexpr double kWeakSideSupport = 0.9;
 // Trial turns of a face over gaps whose steps are tidier turned (turnToTidySteps).
-constexpr double kTidyBelowSupport = 0.9;  // faces whose weakest side has less edge support
 constexpr double kTidyPx = 0.6;
 constexpr double kTidyStepDeg = 0.25;
 constexpr int kTidySteps = 12;  // either way: kTidyRangeDeg = kTidySteps * kTidyStepDeg = 3 degrees
@@ -685,7 +687,9 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
       !stepsDown(cand, cp, w, sides) && !fromTrialStarts(pose, m, cp, w, sides))
     return false;
   // Edges of the model's size a few pixels off the face's sides: the steps tell.
-  if (!agreesWithSteps(cand, cp, w, sides)) return false;
+  double movedPx = 0;
+  if (!agreesWithSteps(cand, cp, w, sides, &movedPx)) return false;
+  if (movedPx > kNearStepPx) remeasureMoved(cand, m, cp, w, isolated || placedByEither, sides);
   const bool stepsAgreed = turnWithSteps(cand, m, cp, w, sides, isolated);
   // The caliper's angle checked by measurements anew around it (sides.h: remeasureTurned); the
   // new face must agree with its steps, and the lines along which the sides leave the face's
@@ -824,12 +828,21 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
     }
   if (agree >= needed) return sum / agree;
   if (!mayDrift || n < needed) return std::numeric_limits<double>::quiet_NaN();
-  // A face turned against its box: its parts' steps drift along the side, on a straight line.
+  // A face turned against its box: its parts' steps drift along the side, on a straight line
+  // through all of them or, when that leaves enough, all but one (a board's edge or a shadow
+  // beside one part); of those lines, the straightest.
   const double spacing = (k % 2 == 0 ? r.height : r.width) * (1 - 2 * sp.cornerShare) / position::kStepSegments;
-  const PartsLine line = partsLine(parts);
-  if (line.residual > kStepAgreePx || std::abs(line.slope) > spacing * std::tan(deg2rad(kStepDriftDeg)))
-    return std::numeric_limits<double>::quiet_NaN();
-  return line.middle;
+  double middle = std::numeric_limits<double>::quiet_NaN(), straightest = kStepAgreePx;
+  for (int left = -1; left < (n > needed ? position::kStepSegments : 0); ++left) {
+    if (left >= 0 && !std::isfinite(parts[static_cast<size_t>(left)])) continue;
+    const PartsLine line = partsLine(parts, left);
+    if (line.n < needed || line.residual > straightest ||
+        std::abs(line.slope) > spacing * std::tan(deg2rad(kStepDriftDeg)))
+      continue;
+    straightest = line.residual;
+    middle = line.middle;
+  }
+  return middle;
 }
 
 // Whether side k's rim `depthPx` inside `r` is not on the face's plane in most parts
@@ -986,12 +999,14 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
 // edge inside the face may give a pair of the model's size, a few pixels off). That axis is
 // measured again on the step (paired as in stepsDown). Where no pair of the model's size is
 // left, the face is false. A side with no step (a neighbour at the same height) says nothing.
+// `movedPx` (if given): how far the face's centre moved (0: it did not move).
 bool PositionStage::agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
-                                    position::CaliperResult& sides) const {
+                                    position::CaliperResult& sides, double* movedPx) const {
+  bool moved = false;
+  if (movedPx) *movedPx = 0;
   if (!dots_.valid()) return true;
   position::CaliperResult r = sides;
   bool step[4] = {};
-  bool moved = false;
   for (int axis = 0; axis < 2; ++axis) {
     const int a = axis, b = axis + 2;
     double sa = sideStep(cand, r, a, nearStepParams_, &w.steps[a]), sb = sideStep(cand, r, b, nearStepParams_, &w.steps[b]);
@@ -1020,7 +1035,34 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
     }
     moved = true;
   }
-  return !moved || keepEdges(r, step, cp, sides);
+  if (!moved) return true;
+  const double shift = std::hypot(r.pose.x - sides.pose.x, r.pose.y - sides.pose.y);
+  if (!keepEdges(r, step, cp, sides)) return false;
+  if (movedPx) *movedPx = shift;
+  return true;
+}
+
+// A face that agreesWithSteps moved onto its steps further than the near search reaches was
+// measured on edges that are not its sides, and its angle is theirs (a face moved a few pixels
+// was measured on its sides' edges, mostly; measured again, one turned 1.1 degrees off its
+// box). Measured again from where it moved (with either polarity for a face alone on its layer
+// or one placed by S of either polarity, as it was measured before), the new measurement
+// replaces it when both its axes are pairs of the model's size with an edge along every side
+// and its steps agree with it as it is.
+void PositionStage::remeasureMoved(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
+                                   Worker& w, bool either, position::CaliperResult& sides) const {
+  position::CaliperParams p = cp;
+  p.ignorePolarity = cp.ignorePolarity || either;
+  position::CaliperResult t =
+      position::measureRectangle(gx_, gy_, sides.pose, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, p, w.caliper);
+  if (!t.measured[0] || !t.measured[1] || !everySideSupported(t)) return;
+  const position::FaceSteps steps = w.steps;  // agreesWithSteps sets them for the face it checks
+  double moved = 0;
+  if (!agreesWithSteps(cand, cp, w, t, &moved) || moved > 0) {
+    w.steps = steps;
+    return;
+  }
+  sides = t;
 }
 
 // The turn of the face `r` that puts its sides onto their steps (`parts`, per side, as
@@ -1168,9 +1210,22 @@ bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
                                   Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (!dots_.valid()) return false;
   double turn = stepTurnDeg(sides, w.steps, true);
-  const bool byLines = !std::isfinite(turn);
-  if (byLines) turn = lineTurnDeg(cand, sides, true);
-  if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return !byLines;
+  const bool stepsAgreed = std::isfinite(turn);
+  bool byLines = !stepsAgreed;
+  if (byLines) {
+    turn = lineTurnDeg(cand, sides, true);
+  } else if (std::abs(turn) < kMinStepTurnDeg &&
+             *std::min_element(sides.support.begin(), sides.support.end()) < kWeakSideSupport) {
+    // A turn of the steps too small to act on, on a face with a side partly without edge,
+    // where the lines show a larger one the same way (within kStepTurnAgreeDeg of it): the
+    // lines decide.
+    const double lines = lineTurnDeg(cand, sides, true);
+    if (std::abs(lines) >= kMinStepTurnDeg && std::abs(lines - turn) <= kStepTurnAgreeDeg) {  // false for NaN
+      turn = lines;
+      byLines = true;
+    }
+  }
+  if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) return stepsAgreed;
   const double firstTurn = turn;
   const position::FaceSteps before = w.steps;
   position::CaliperParams near = cp;
@@ -1189,15 +1244,15 @@ bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
       either.ignorePolarity = true;
       t = position::measureAtAngle(gx_, gy_, at, m.sizeMm[0] / top_.pxMm, m.sizeMm[1] / top_.pxMm, either, w.caliper);
     }
-    if (!paired(t) && !pairLeftAxis(cand, near, w, t)) return !byLines;
-    if (!agreesWithSteps(cand, cp, w, t)) return !byLines;
+    if (!paired(t) && !pairLeftAxis(cand, near, w, t)) return stepsAgreed;
+    if (!agreesWithSteps(cand, cp, w, t)) return stepsAgreed;
     turn = byLines ? lineTurnDeg(cand, t, false) : stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
   }
   if ((!byLines && straighter(before, w.steps)) ||
       linesStraighter(cand, byLines ? firstTurn : lineTurnDeg(cand, sides, true), t))
     sides = t;
-  return !byLines;
+  return stepsAgreed;
 }
 
 // Measures the axis the caliper left unpaired on a face it measured on the other one only, at
@@ -1277,7 +1332,7 @@ int PositionStage::tidySteps(const Candidate& cand, const position::CaliperResul
 // looks down, as lineTurnDeg has them), turned against its box by a degree or more: the
 // gray image has an edge along parts of its sides only (the wedges of gap show the layer
 // below, of the face's brightness), the caliper followed its neighbours' walls, a side has
-// an edge along less than kTidyBelowSupport of it, and the steps' sides agreed on no turn
+// an edge along less than kWeakSideSupport of it, and the steps' sides agreed on no turn
 // (the caller asks that). Along each side the steps of its parts lie at one offset only at
 // the box's angle. Trial turns up to kTidyRangeDeg either way, every other one of those
 // kTidyStepDeg apart first and then the two beside the tidiest (tidySteps; of equal counts
@@ -1290,7 +1345,7 @@ int PositionStage::tidySteps(const Candidate& cand, const position::CaliperResul
 // step, and the face must agree with its steps. That measurement replaces the face.
 void PositionStage::turnToTidySteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
                                     Worker& w, position::CaliperResult& sides) const {
-  if (!dots_.valid() || *std::min_element(sides.support.begin(), sides.support.end()) >= kTidyBelowSupport ||
+  if (!dots_.valid() || *std::min_element(sides.support.begin(), sides.support.end()) >= kWeakSideSupport ||
       sidesOverGaps(cand, sides) < kMinSidesOverGaps)
     return;
   // The count at trial turn i * kTidyStepDeg, each counted once.

@@ -133,7 +133,9 @@ class PositionStage {
   bool stepsDown(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                  position::CaliperResult& sides) const;
   bool agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
-                       position::CaliperResult& sides) const;
+                       position::CaliperResult& sides, double* movedPx = nullptr) const;
+  void remeasureMoved(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,
+                      bool either, position::CaliperResult& sides) const;
   bool pairLeftAxis(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                     position::CaliperResult& r) const;
   bool pairOnSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w, position::CaliperResult& r,

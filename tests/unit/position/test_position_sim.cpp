@@ -483,6 +483,42 @@ TEST(PositionOnSimulatedCell, AFaceMeasuredAnewKeepsTheSupportOfItsSides) {
             5);  // of 6
 }
 
+// 2828/109: a box in a layer of 300x200 boxes whose candidate lay 53 mm off it, beyond the
+// 30 mm search window. The search settled 20 mm off, on a label's edge and the far flank of
+// the gap beside the box (S 0.57). Its neighbours' proposals at the box were taken for
+// repeats of that face; a face of so low a score settles only what a candidate does, and the
+// box's own face (S 0.89) replaces it.
+TEST(PositionOnSimulatedCell, AFaceOfALowScoreLeavesTheProposalsBesideItOpen) {
+  EXPECT_EQ(scenesSucceeding(2828, {109}), 1);
+}
+
+// 1010/800: a box alone on a pallet's boards, brighter than it beside its long sides. The
+// caliper paired a long side on the boards' texture, 14 px beyond the box. The step inside
+// lies there in all four parts of the side, but one of them 1.1 px off the others' line (a
+// board's edge beside it); a deeper step may leave one part off its line, and the face moves
+// onto it.
+TEST(PositionOnSimulatedCell, ADeepStepMayLeaveOnePartOffItsLine) {
+  EXPECT_EQ(scenesSucceeding(1010, {800}), 1);
+}
+
+// 1010/70: a box alone on its layer, 30 mm from the point below the left camera. Its steps
+// turn it by 0.66 degrees, under the turn they act on (0.7); the lines along which its sides
+// leave its plane, by 1.05 degrees, the same way. The lines then decide: the face turns onto
+// its box (it was 1.1 degrees off).
+TEST(PositionOnSimulatedCell, TheLinesDecideWhereTheStepsTurnAFaceTooLittle) {
+  EXPECT_EQ(scenesSucceeding(1010, {70}), 1);
+}
+
+// 1919/354: a box alone at a pallet's corner, one long side against a white floor marking.
+// Measured with either polarity from the fine search's pose, its sides paired on the
+// marking's edge, 22 px off and 1.3 degrees off its box's angle; the steps moved the face onto
+// its box, and it kept that angle. Measured again from where the steps put it, it has its
+// box's angle. Only a face moved further than the near search reaches is: 2026/158, a face
+// moved 1.2 px onto its steps, measured again turned 1.1 degrees off its box.
+TEST(PositionOnSimulatedCell, AFaceTheStepsMovedFarIsMeasuredAgainWhereItMoved) {
+  EXPECT_EQ(scenesSucceeding(1919, {354}) + scenesSucceeding(2026, {158}), 2);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
