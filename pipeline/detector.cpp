@@ -13,8 +13,8 @@ constexpr double kSameCandidateMm = 10, kSameCandidateDeg = 2;
 constexpr double kNeighbourGapMm = 4;     // typical gap between boxes of a layer
 constexpr double kNeighbourInside = 0.9;  // share of a proposed face that must be top layer
 constexpr double kRepeatShare = 0.3;      // a proposal this close to a known face (share of its width),
-constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate or a found face of a
-constexpr double kSettledScore = 0.7;     // positioning score below this,
+constexpr double kTriedRadiusMm = 10;     // or this close to a tried candidate or a found face below
+                                          // position.min_score,
 constexpr double kRepeatDeg = 20;         // and this similar in angle repeats it
 constexpr double kProposalOverlap = 0.6;  // share of a proposal that may overlap found faces ...
 constexpr double kSolidScore = 0.95;      // ... of at least this positioning score
@@ -81,13 +81,14 @@ Candidate Detector::faceOf(const Detection& d) const {
 }
 
 Detector::Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
-                   bool oneModelPerLayer, std::vector<int> cellIndex)
+                   bool oneModelPerLayer, double minScore, std::vector<int> cellIndex)
     : range_(std::move(range)),
       extract_(extract),
       layerStage_(std::move(extract)),
       position_(std::move(position)),
       models_(std::move(models)),
       oneModelPerLayer_(oneModelPerLayer),
+      minScore_(minScore),
       cellIndex_(std::move(cellIndex)) {}
 
 Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, const StereoCalibration& calib,
@@ -109,7 +110,7 @@ Expected<std::unique_ptr<Detector>> Detector::create(const CellConfig& cell, con
   if (!position) return std::unexpected(position.error());
   return std::unique_ptr<Detector>(
       new Detector(std::move(*range), std::move(*extract), std::move(*position), std::move(models),
-                   cell.position.oneModelPerLayer, std::move(index)));
+                   cell.position.oneModelPerLayer, cell.position.minScore, std::move(index)));
 }
 
 Expected<SceneResult> Detector::detect(const cv::Mat& left, const cv::Mat& right, const cv::Mat& gray) {
@@ -194,12 +195,14 @@ void Detector::proposeNeighbours(const ExtractStage& extract, const std::vector<
         kNeighbourInside)
       return;
     // A candidate tried before settles a proposal only if the proposal lies well inside its
-    // search window; a found face or another proposal settles a wider circle. A found face of
-    // a low score settles only as a candidate does: its candidate may have lain further off
-    // its box than the search window reaches, so that the search settled on print and a
-    // gap's far flank beside it, and the proposal from its neighbour may start at the box.
+    // search window; a found face or another proposal settles a wider circle. A found face
+    // below min_score (one taken at the lower score of a box alone, at a pallet's edge or
+    // beside something brighter) settles only as a candidate does: its candidate may have lain
+    // further off its box than the search window reaches, so that the search settled on print
+    // and a gap's far flank beside it, and the proposal from its neighbour may start at the box.
+    // (From 0.7 down, a proposal 6 mm off a true face of 0.66 scored 0.68 and replaced it.)
     const double wide = kRepeatShare * std::min(m.sizeMm[0], m.sizeMm[1]);
-    if (repeats(n, found_, wide, kRepeatDeg, kSettledScore) || repeats(n, found_, kTriedRadiusMm, kRepeatDeg) ||
+    if (repeats(n, found_, wide, kRepeatDeg, minScore_) || repeats(n, found_, kTriedRadiusMm, kRepeatDeg) ||
         repeats(n, out, wide, kRepeatDeg) || repeats(n, tried_, kTriedRadiusMm, kRepeatDeg) || overlapsFound(n))
       return;
     n.z = extract.measureHeight(n);  // its own height, not its neighbour's

@@ -69,7 +69,7 @@ class Detector {
 
  private:
   Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,
-           bool oneModelPerLayer, std::vector<int> cellIndex);
+           bool oneModelPerLayer, double minScore, std::vector<int> cellIndex);
   Candidate faceOf(const Detection& d) const;
   // Whether a face of c's model with a score of at least minScore lies within radiusMm and deg
   // (under the model's symmetry).
@@ -89,6 +89,9 @@ class Detector {
   PositionStage position_;
   std::vector<ModelConfig> models_;  // the stages' models
   bool oneModelPerLayer_ = true;
+  // position.min_score: a found face settles its neighbours' proposals around it (a circle of
+  // kRepeatShare of their width) only from this score up; below it, within kTriedRadiusMm.
+  double minScore_ = 0.6;
   std::vector<int> cellIndex_;  // stage model index -> CellConfig::models index
   RangeImage rangeImage_;
   std::vector<Candidate> candidates_, found_, tried_;

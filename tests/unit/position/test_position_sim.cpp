@@ -486,10 +486,12 @@ TEST(PositionOnSimulatedCell, AFaceMeasuredAnewKeepsTheSupportOfItsSides) {
 // 2828/109: a box in a layer of 300x200 boxes whose candidate lay 53 mm off it, beyond the
 // 30 mm search window. The search settled 20 mm off, on a label's edge and the far flank of
 // the gap beside the box (S 0.57). Its neighbours' proposals at the box were taken for
-// repeats of that face; a face of so low a score settles only what a candidate does, and the
-// box's own face (S 0.89) replaces it.
-TEST(PositionOnSimulatedCell, AFaceOfALowScoreLeavesTheProposalsBesideItOpen) {
-  EXPECT_EQ(scenesSucceeding(2828, {109}), 1);
+// repeats of that face; a face below min_score settles only what a candidate does, and the
+// box's own face (S 0.89) replaces it. 7373/817: a true face of S 0.66, at min_score and
+// above, still settles them (from 0.7 down, a proposal put a face 6 mm off at 0.68 in its
+// place).
+TEST(PositionOnSimulatedCell, AFaceBelowTheMinimumScoreLeavesTheProposalsBesideItOpen) {
+  EXPECT_EQ(scenesSucceeding(2828, {109}) + scenesSucceeding(7373, {817}), 2);
 }
 
 // 1010/800: a box alone on a pallet's boards, brighter than it beside its long sides. The
