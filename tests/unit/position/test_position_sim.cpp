@@ -496,9 +496,9 @@ TEST(PositionOnSimulatedCell, AFaceBelowTheMinimumScoreLeavesTheProposalsBesideI
 
 // 1010/800: a box alone on a pallet's boards, brighter than it beside its long sides. The
 // caliper paired a long side on the boards' texture, 14 px beyond the box. The step inside
-// lies there in all four parts of the side, but one of them 1.1 px off the others' line (a
-// board's edge beside it); a deeper step may leave one part off its line, and the face moves
-// onto it.
+// lies there in all four parts of the side (14.7, 14.3, 13.3 and 15.4 px in), with no line
+// through all four within 1 px; a deeper step may leave one part off the line of the other
+// three, and the face moves onto it.
 TEST(PositionOnSimulatedCell, ADeepStepMayLeaveOnePartOffItsLine) {
   EXPECT_EQ(scenesSucceeding(1010, {800}), 1);
 }
