@@ -1002,11 +1002,11 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
 // `movedPx` (if given): how far the face's centre moved (0: it did not move).
 bool PositionStage::agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                                     position::CaliperResult& sides, double* movedPx) const {
-  bool moved = false;
   if (movedPx) *movedPx = 0;
   if (!dots_.valid()) return true;
   position::CaliperResult r = sides;
   bool step[4] = {};
+  bool moved = false;
   for (int axis = 0; axis < 2; ++axis) {
     const int a = axis, b = axis + 2;
     double sa = sideStep(cand, r, a, nearStepParams_, &w.steps[a]), sb = sideStep(cand, r, b, nearStepParams_, &w.steps[b]);
@@ -1201,11 +1201,14 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 // Where the steps give no turn, the lines along which the sides leave the face's plane may
 // (lineTurnDeg): at a box near the point below the camera, turned against its neighbours,
 // the wedges of gap beside it show the layer below, of the face's brightness, and no step
-// passes sideSteps' test of a sharp fall. Then the lines decide the passes too, and the new
-// measurement replaces the first only when the lines are straighter along it
-// (linesStraighter); after a turn by the steps, also then (the steps of the turned face may
-// lack the parts to show that they are straighter). Returns whether the steps' sides agreed
-// on a turn (of any size) of the face as it came.
+// passes sideSteps' test of a sharp fall. So may they where the steps' turn is under
+// kMinStepTurnDeg on a face whose weakest side has an edge along less than kWeakSideSupport
+// of it, and the lines turn it by kMinStepTurnDeg or more, within kStepTurnAgreeDeg of the
+// steps' turn. Then the lines decide the passes too, and the new measurement replaces the
+// first only when the lines are straighter along it (linesStraighter); after a turn by the
+// steps, also then (the steps of the turned face may lack the parts to show that they are
+// straighter). Returns whether the steps' sides agreed on a turn (of any size) of the face as
+// it came.
 bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
                                   Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (!dots_.valid()) return false;
