@@ -588,19 +588,25 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   }
   if (placed && measureFace(w, cand, peak.angle, peak.at, fineRule, score, isolated, out)) return true;
   // A face beside something brighter than itself along most of its outline (a box at a
-  // pallet's edge, with boards brighter than it beside two sides) may have the peak of its own
-  // polarity off it, where the boards' edges take the places of its sides. Such a face has
-  // half its outline or more on the layer's boundary, and S of its own polarity below the
-  // threshold. S of either polarity peaks on it: where that peak is sharp (an outline matched
-  // almost all round) and S of its own polarity there is a reversed face's, the face is
-  // measured from that peak, as a face alone would be.
-  if (fromEither || score >= params_.minScore || cand.score < kBesideBoundary || rule_.ignorePolarity ||
-      !eitherValid_)
+  // pallet's edge, with boards or a floor marking brighter than it beside its sides) may have
+  // the peak of its own polarity off it, where their edges take the places of its sides: there
+  // S of its own polarity may reach the threshold as well, and the face measured from there
+  // fails (its sides are not the box's). Such a face has half its outline or more on the
+  // layer's boundary. S of either polarity peaks on it: where that peak is sharp (an outline
+  // matched almost all round) and S of its own polarity there is a reversed face's, the face
+  // is measured from that peak, as a face alone would be. A face alone on its layer needs no
+  // more of its own polarity there (the range image shows its outline all round; a long side
+  // against a marking and a label beside it left one a third of S). Where S of its own
+  // polarity reached the threshold, only a candidate that is no alternative to a better one
+  // is searched again (on dense layers, searching the alternatives too cost five times as
+  // many instructions).
+  if (fromEither || (score >= params_.minScore && cand.alternative) || cand.score < kBesideBoundary ||
+      rule_.ignorePolarity || !eitherValid_)
     return false;
   const Peak either = coarseSearch(ceither_);
   if (either.s < kReversedPeakScore || (either.at == peak.at && either.angle == peak.angle)) return false;
   const double own = coarseSimilarity(w, rule_, either.angle, either.at);
-  if (own < kReversedSideScore) return false;
+  if (own < kReversedSideScore && !isolated) return false;
   fineRule.ignorePolarity = true;
   return measureFace(w, cand, either.angle, either.at, fineRule, own, isolated, out);
 }
@@ -1197,7 +1203,8 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 // where its own gives no pairs: as eitherPolarity measures it). The new measurement replaces
 // the first when both axes are pairs of the model's size with edges along every side (an axis
 // the caliper left unpaired measured by pairLeftAxis), its steps agree with its sides, and
-// they lie straighter along them than before.
+// they lie straighter along them than before or the lines along which the sides leave the
+// face's plane turned the face as they did (lineTurnDeg, where it gives a turn).
 // Where the steps give no turn, the lines along which the sides leave the face's plane may
 // (lineTurnDeg): at a box near the point below the camera, turned against its neighbours,
 // the wedges of gap beside it show the layer below, of the face's brightness, and no step
@@ -1252,9 +1259,13 @@ bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
     turn = byLines ? lineTurnDeg(cand, t, false) : stepTurnDeg(t, w.steps, false);
     if (!std::isfinite(turn) || std::abs(turn) < kMinStepTurnDeg) break;
   }
-  if ((!byLines && straighter(before, w.steps)) ||
-      linesStraighter(cand, byLines ? firstTurn : lineTurnDeg(cand, sides, true), t))
-    sides = t;
+  // After a turn by the steps, the lines along which the sides leave the plane showing the
+  // same turn (kMinStepTurnDeg or more, within kStepTurnAgreeDeg of it) confirm it as well:
+  // beside a narrow wedge of gap the steps of the turned face may lie no straighter than before.
+  const double lines = byLines ? firstTurn : lineTurnDeg(cand, sides, true);
+  const bool linesAgree =
+      !byLines && std::abs(lines) >= kMinStepTurnDeg && std::abs(lines - firstTurn) <= kStepTurnAgreeDeg;
+  if (linesAgree || (!byLines && straighter(before, w.steps)) || linesStraighter(cand, lines, t)) sides = t;
   return stepsAgreed;
 }
 

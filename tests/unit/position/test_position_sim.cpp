@@ -521,6 +521,27 @@ TEST(PositionOnSimulatedCell, AFaceTheStepsMovedFarIsMeasuredAgainWhereItMoved) 
   EXPECT_EQ(scenesSucceeding(1919, {354}) + scenesSucceeding(2026, {158}), 2);
 }
 
+// Boxes at a pallet's edge beside something brighter than them, where S of the face's own
+// polarity peaks off the box, at or above min_score, and the face measured from there fails
+// (its sides are not the box's); S of either polarity peaks sharply on the box (0.97-1.00),
+// and the face is measured from that peak. 2424/702: a box alone on its layer, a long side
+// against a white floor marking and a large label beside it; own S peaks 0.66 38 mm off and is
+// 0.33 at the box. 1313/719: a box at the pallet's edge whose far side lies against a bright
+// strip; own S peaks 0.79 28 mm off along its length. 5858/18 was missed the same way.
+TEST(PositionOnSimulatedCell, AFaceWhoseOwnPeakFailsIsMeasuredFromThePeakOfEitherPolarity) {
+  EXPECT_EQ(scenesSucceeding(2424, {702}) + scenesSucceeding(1313, {719}) + scenesSucceeding(5858, {18}), 3);
+}
+
+// 1313/235: a box300 50 mm from the point below the left camera, turned 2.5 degrees against
+// its neighbours on both long sides; the caliper followed their edges, 1.1 degrees off. Its
+// steps turn it by 0.99 degrees, the lines along which its sides leave its plane by 1.43, and
+// the face measured at the steps' turn is 0.12 degrees off its box; but its steps lie no
+// straighter than before (beside the wedges' narrow ends they scatter by a pixel). The lines'
+// agreement keeps the turn.
+TEST(PositionOnSimulatedCell, TheLinesConfirmATurnByTheSteps) {
+  EXPECT_EQ(scenesSucceeding(1313, {235}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
