@@ -152,6 +152,18 @@ Expected<void> Detector::positionRounds(ExtractStage& extract, const cv::Mat& gr
   result.candidates = static_cast<int>(candidates_.size());
   auto t = std::chrono::steady_clock::now();
   if (auto ok = position_.position(gray, candidates_, result.objects); !ok) return ok;
+  if (result.objects.empty() && !candidates_.empty()) {
+    // A layer where no candidate made a face may have every candidate further off its box
+    // than the search window reaches: a layer of four boxes that covers the pallet, each with
+    // two sides on the blob's boundary and nothing else to place its silhouette by, where the
+    // range image reaches beyond the boxes at the rows' ends (the candidates lay 38-49 mm
+    // off). Nothing found leaves no neighbour to propose them from: the candidates are
+    // searched again over a window kWideSearchScale times as wide.
+    position_.setSearchScale(kWideSearchScale);
+    auto ok = position_.position(gray, candidates_, result.objects);
+    position_.setSearchScale(1);
+    if (!ok) return ok;
+  }
   result.timing.positionMs = msSince(t);
   tried_ = candidates_;
   for (int round = 0; round < kResidualRounds && !result.objects.empty(); ++round) {

@@ -66,6 +66,9 @@ class Detector {
   static constexpr int kResidualRounds = 3;
   // Rounds of neighbour proposals after them (0 disables them).
   static constexpr int kGrowRounds = 3;
+  // The search window of the second positioning of a scene whose first found nothing, as a
+  // multiple of position.search_mm.
+  static constexpr double kWideSearchScale = 2;
 
  private:
   Detector(RangeStage range, ExtractStage extract, PositionStage position, std::vector<ModelConfig> models,

@@ -289,6 +289,7 @@ Expected<PositionStage> PositionStage::create(const StereoCalibration& calib, co
   s.dots_.rightCam.centreInRobot = cv::Point3d(rightToRobot(0, 3), rightToRobot(1, 3), rightToRobot(2, 3));
   s.models_ = models;
   s.params_ = params;
+  s.searchMm_ = params.searchMm;
   // Both step searches reach further by the on-plane run a step needs before it, so that a
   // step at the end of their range has its run inside it.
   s.stepParams_.rangePx = kCaliperRangePx + s.stepParams_.innerPx;
@@ -420,7 +421,7 @@ void PositionStage::positionGroup() {
 void PositionStage::prepareView(const std::vector<const Candidate*>& group) {
   double zsum = 0, lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
   for (const Candidate* c : group) {
-    const double r = faceDiagonal(models_[c->modelIndex]) / 2 + params_.searchMm + kMarginMm;
+    const double r = faceDiagonal(models_[c->modelIndex]) / 2 + searchMm_ + kMarginMm;
     lo[0] = std::min(lo[0], c->x - r);
     lo[1] = std::min(lo[1], c->y - r);
     hi[0] = std::max(hi[0], c->x + r);
@@ -503,7 +504,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   makeTemplate(px, 2.0, w.fineTmpl);
   // Coarse: S over the whole window at half resolution.
   const cv::Point2d at = top_.toPixel(cand.x, cand.y);
-  const int half = static_cast<int>(std::ceil(params_.searchMm / (2 * px)));
+  const int half = static_cast<int>(std::ceil(searchMm_ / (2 * px)));
   const cv::Rect window(static_cast<int>(std::lround(at.x / 2)) - half, static_cast<int>(std::lround(at.y / 2)) - half,
                         2 * half + 1, 2 * half + 1);
   const int steps = static_cast<int>(std::ceil(params_.searchDeg / kCoarseStepDeg));

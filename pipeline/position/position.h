@@ -71,6 +71,10 @@ class PositionStage {
   // position() or positionMore()); they compete again in the next positionMore().
   const std::vector<Detection>& displaced() const { return displaced_; }
 
+  // The search window around each candidate (PositionParams::searchMm) scaled by `scale` for
+  // the positioning that follows (1: as configured).
+  void setSearchScale(double scale) { searchMm_ = params_.searchMm * scale; }
+
   // The top view of the last layer searched, for tests and overlays.
   const cv::Mat& lastView() const { return view_; }
 
@@ -151,6 +155,7 @@ class PositionStage {
   cv::Size imageSize_;
   std::vector<ModelConfig> models_;
   PositionParams params_;
+  double searchMm_ = 0;  // params_.searchMm, scaled by setSearchScale
   contour::MatchRule rule_;
   bool flipNormals_ = false;
   position::TopView top_;

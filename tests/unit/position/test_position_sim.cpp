@@ -542,6 +542,14 @@ TEST(PositionOnSimulatedCell, TheLinesConfirmATurnByTheSteps) {
   EXPECT_EQ(scenesSucceeding(1313, {235}), 1);
 }
 
+// 4646/427: a top layer of four box600 covering the pallet. Each box has two sides on the
+// layer's boundary in the range image, which reaches beyond the boxes along the baseline, and
+// every box600 candidate lay 38-49 mm off its box, beyond the 30 mm search window: nothing
+// was found. Searched again over a window twice as wide, all four are.
+TEST(PositionOnSimulatedCell, ASceneWhereNothingWasFoundIsSearchedAgainOverAWiderWindow) {
+  EXPECT_EQ(scenesSucceeding(4646, {427}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
