@@ -80,6 +80,7 @@ constexpr int kMaxStepSides = 2;
 constexpr double kStepSupport = 0.75;
 constexpr double kStepAgreePx = 1;
 constexpr double kStepOffPx = 2.5;
+constexpr double kScatterPx = 3;
 constexpr double kNearStepPx = 10;
 // A side with no step near it whose rim inside (kNearStepPx in) is not on the face's plane
 // (correlation below onPlane: on a step's own fall it may still lie above offPlane) has its
@@ -98,6 +99,7 @@ constexpr double kStepLinePx = 0.6;
 constexpr double kStepTurnAgreeDeg = 1;
 constexpr double kMinStepTurnDeg = 0.7;
 constexpr int kStepTurnPasses = 3;
+constexpr double kLooseLinePx = 1.5, kLooseTurnDeg = 1.5;  // steps off a line, a turn they give (stepTurnDeg)
 constexpr double kStraighterShare = 0.5;
 constexpr double kLineTurnLeftShare = 0.5;  // of a turn by the lines, what they may show after it
 // A side over a gap that the left camera looks down: the tangent of its view across the side.
@@ -261,6 +263,25 @@ double medianMagnitude(const cv::Mat& gx, const cv::Mat& gy, std::vector<int>& h
   for (int b = 0; b < 1024; ++b)
     if ((acc += hist[b]) * 2 >= n) return b + 0.5;
   return 0;
+}
+
+// The step of a side whose parts did not agree within kStepAgreePx (sideStep) but all lie
+// more than kStepOffPx inside its line, within kScatterPx of each other, at least
+// kStepSupport of them: the face reaches beyond its box's side, and the side is off its step
+// by their median (a face on the gap beside its box, the gap's near flank scattered along the
+// side). NaN otherwise. Parts scattered outside the side say nothing: beside a face on its box
+// they lay 2.6-4.9 px out (a side wall, a rim below).
+double scatteredInsideStep(const std::array<double, position::kStepSegments>& parts) {
+  double sorted[position::kStepSegments];
+  int n = 0;
+  for (double v : parts)
+    if (std::isfinite(v)) sorted[n++] = v;
+  const int needed = static_cast<int>(std::ceil(kStepSupport * position::kStepSegments));
+  if (n < needed) return std::numeric_limits<double>::quiet_NaN();
+  insertionSort(sorted, sorted + n, std::less<double>());
+  if (sorted[n - 1] >= -kStepOffPx || sorted[n - 1] - sorted[0] > kScatterPx)
+    return std::numeric_limits<double>::quiet_NaN();
+  return sorted[n / 2];
 }
 
 }  // namespace
@@ -597,7 +618,10 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   // matched almost all round) and S of its own polarity there is a reversed face's, the face
   // is measured from that peak, as a face alone would be. A face alone on its layer needs no
   // more of its own polarity there (the range image shows its outline all round; a long side
-  // against a marking and a label beside it left one a third of S). Where S of its own
+  // against a marking and a label beside it left one a third of S), nor does one with most
+  // of its outline on the layer's boundary (kOutlinedBoundary: the range image shows most of
+  // it; one beside a neighbour a gap away, a long side against pallet boards brighter than
+  // it, had a third of S of its own polarity at a peak of 0.98). Where S of its own
   // polarity reached the threshold, only a candidate that is no alternative to a better one
   // is searched again (on dense layers, searching the alternatives too cost five times as
   // many instructions).
@@ -607,7 +631,7 @@ bool PositionStage::positionOne(Worker& w, const Candidate& cand, Detection& out
   const Peak either = coarseSearch(ceither_);
   if (either.s < kReversedPeakScore || (either.at == peak.at && either.angle == peak.angle)) return false;
   const double own = coarseSimilarity(w, rule_, either.angle, either.at);
-  if (own < kReversedSideScore && !isolated) return false;
+  if (own < kReversedSideScore && !isolated && !outlined) return false;
   fineRule.ignorePolarity = true;
   return measureFace(w, cand, either.angle, either.at, fineRule, own, isolated, out);
 }
@@ -699,13 +723,15 @@ bool PositionStage::measureFace(Worker& w, const Candidate& cand, double bestAng
   if (movedPx > kNearStepPx) remeasureMoved(cand, m, cp, w, isolated || placedByEither, sides);
   const bool stepsAgreed = turnWithSteps(cand, m, cp, w, sides, isolated);
   // The caliper's angle checked by measurements anew around it (sides.h: remeasureTurned); the
-  // new face must agree with its steps, and the lines along which the sides leave the face's
-  // plane must not show it turned where they show the face straighter (a face the steps or
-  // the lines turned off its neighbours' edges would be turned back onto them).
+  // new face must agree with its steps, and neither its steps nor the lines along which the
+  // sides leave the face's plane may show it turned where they show the face straighter (a
+  // face the steps or the lines turned off its neighbours' edges would be turned back onto
+  // them; one that lay on its box, turned onto its neighbours' edges).
   bool remeasured = false;
   if (position::CaliperResult t = sides;
       position::remeasureTurned(gx_, gy_, m.sizeMm[0] / px, m.sizeMm[1] / px, cp, w.caliper, t) &&
-      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, lineTurnDeg(cand, t, true), sides)) {
+      agreesWithSteps(cand, cp, w, t) && !linesStraighter(cand, lineTurnDeg(cand, t, true), sides) &&
+      !stepsStraighter(cand, t, w.steps, sides)) {
     sides = t;
     remeasured = true;
   }
@@ -1005,7 +1031,9 @@ bool PositionStage::stepsDown(const Candidate& cand, const position::CaliperPara
 // floor of its brightness, the edge of a bright strip in the gap on the other side and some
 // edge inside the face may give a pair of the model's size, a few pixels off). That axis is
 // measured again on the step (paired as in stepsDown). Where no pair of the model's size is
-// left, the face is false. A side with no step (a neighbour at the same height) says nothing.
+// left, the face is false. A side with no step (a neighbour at the same height) says nothing;
+// one whose parts' steps scatter too much to agree but all lie well inside it is off by their
+// median (scatteredInsideStep).
 // `movedPx` (if given): how far the face's centre moved (0: it did not move).
 bool PositionStage::agreesWithSteps(const Candidate& cand, const position::CaliperParams& cp, Worker& w,
                                     position::CaliperResult& sides, double* movedPx) const {
@@ -1019,6 +1047,8 @@ bool PositionStage::agreesWithSteps(const Candidate& cand, const position::Calip
     double sa = sideStep(cand, r, a, nearStepParams_, &w.steps[a]), sb = sideStep(cand, r, b, nearStepParams_, &w.steps[b]);
     if (!std::isfinite(sa)) sa = deepStep(cand, r, a);
     if (!std::isfinite(sb)) sb = deepStep(cand, r, b);
+    if (!std::isfinite(sa)) sa = scatteredInsideStep(w.steps[a]);
+    if (!std::isfinite(sb)) sb = scatteredInsideStep(w.steps[b]);
     const bool offA = std::abs(sa) > kStepOffPx, offB = std::abs(sb) > kStepOffPx;  // false for NaN
     if (!offA && !offB) continue;
     if (std::isfinite(sa) && std::isfinite(sb) && sizeFits(r, axis, cand.modelIndex, sa, sb, cp)) {
@@ -1081,11 +1111,14 @@ void PositionStage::remeasureMoved(const Candidate& cand, const ModelConfig& m, 
 // turn of a face, not for the passes after it, whose small turns left to make are below the
 // sides' disagreement. NaN without a turn.
 double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts,
-                                  bool mayOutvote) const {
+                                  bool mayOutvote, bool* shortSidesOnly) const {
+  // The parts' spacing along side k.
+  auto spacingOf = [&](int k) {
+    return (k % 2 == 0 ? r.height : r.width) * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
+  };
   SideTurns turns;
   for (int k = 0; k < 4; ++k) {
-    const double length = k % 2 == 0 ? r.height : r.width;
-    const double spacing = length * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
+    const double spacing = spacingOf(k);
     // The straight line through the parts' steps, all of them or all but the one left out.
     double slope = 0, lever = 0, worst = 1e300;
     for (int out = -1; out < position::kStepSegments; ++out) {
@@ -1102,7 +1135,25 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
     // Turned by d, a side's offset at distance t along it changes by -t * d.
     turns.add(k, rad2deg(-std::atan(slope / spacing)), lever);
   }
-  return turns.agreed(mayOutvote);
+  // Whether the two short sides alone give the turn (turnWithSteps).
+  if (shortSidesOnly) *shortSidesOnly = turns.n == 2 && turns.side[0] % 2 == 0 && turns.side[1] % 2 == 0;
+  const double turn = turns.agreed(mayOutvote);
+  if (std::isfinite(turn) || !mayOutvote) return turn;
+  // A face turned a few degrees off its box (its caliper's sides on a floor marking's slanted
+  // edge and a weak edge inside it) may have steps a pixel off a straight line in every part
+  // of a side: three sides whose parts all lie within kLooseLinePx of a line and agree on a
+  // turn of kLooseTurnDeg or more, as no noise of that size would make them, give it.
+  SideTurns loose;
+  for (int k = 0; k < 4; ++k) {
+    const double spacing = spacingOf(k);
+    const PartsLine line = partsLine(parts[k]);
+    if (line.n >= 3 && line.residual <= kLooseLinePx)
+      loose.add(k, rad2deg(-std::atan(line.slope / spacing)), line.spread * spacing * spacing);
+  }
+  const double looseTurn = loose.n >= 3 ? loose.agreed(false) : std::numeric_limits<double>::quiet_NaN();
+  if (!(std::abs(looseTurn) >= kLooseTurnDeg)) return std::numeric_limits<double>::quiet_NaN();  // NaN too
+  if (shortSidesOnly) *shortSidesOnly = false;
+  return looseTurn;
 }
 
 // Which sides of `r` lie over a gap the left camera looks down (as lineTurnDeg says), in
@@ -1220,7 +1271,8 @@ bool straighter(const position::FaceSteps& before, const position::FaceSteps& af
 bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp,
                                   Worker& w, position::CaliperResult& sides, bool isolated) const {
   if (!dots_.valid()) return false;
-  double turn = stepTurnDeg(sides, w.steps, true);
+  bool shortSidesOnly = false;
+  double turn = stepTurnDeg(sides, w.steps, true, &shortSidesOnly);
   const bool stepsAgreed = std::isfinite(turn);
   bool byLines = !stepsAgreed;
   if (byLines) {
@@ -1266,7 +1318,22 @@ bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
   const double lines = byLines ? firstTurn : lineTurnDeg(cand, sides, true);
   const bool linesAgree =
       !byLines && std::abs(lines) >= kMinStepTurnDeg && std::abs(lines - firstTurn) <= kStepTurnAgreeDeg;
-  if (linesAgree || (!byLines && straighter(before, w.steps)) || linesStraighter(cand, lines, t)) sides = t;
+  // A turn by the two short sides alone, whose steps may drift along both of them on a face
+  // that lies on its box (SideTurns::agreed), is not kept on the steps' straightness where a
+  // long side of the turned face shows it turned: its parts' steps on a line turned by
+  // kMinStepTurnDeg or more.
+  auto longSideTurned = [&] {
+    const double spacing = t.width * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
+    for (int k : {1, 3}) {
+      const PartsLine line = partsLine(w.steps[static_cast<size_t>(k)]);
+      if (line.n >= 3 && line.residual <= kStepLinePx &&
+          std::abs(rad2deg(std::atan(line.slope / spacing))) >= kMinStepTurnDeg)
+        return true;
+    }
+    return false;
+  };
+  const bool keptBySteps = !byLines && straighter(before, w.steps) && !(shortSidesOnly && longSideTurned());
+  if (linesAgree || keptBySteps || linesStraighter(cand, lines, t)) sides = t;
   return stepsAgreed;
 }
 
@@ -1316,6 +1383,25 @@ bool PositionStage::pairOnSteps(const Candidate& cand, const position::CaliperPa
   if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !sizeFits(r, axis, cand.modelIndex, p[0], p[1], cp)) return false;
   setAxis(r, axis, p[0], p[1]);
   return true;
+}
+
+// Whether the steps of `turned`, a face measured anew at another angle than `before` (its
+// sides' parts in `parts`), turn it by kMinStepTurnDeg or more (the two short sides alone
+// count here), and those of `before` turn it by at most kLineTurnLeftShare of that: then
+// `before` lies straighter on its steps (8181/157: a face 0.3 degrees off its box, measured
+// anew 2 degrees off on its neighbours' edges below the camera, where both its short sides'
+// steps drifted by 2.3 degrees).
+bool PositionStage::stepsStraighter(const Candidate& cand, const position::CaliperResult& turned,
+                                    const position::FaceSteps& parts, const position::CaliperResult& before) const {
+  if (!dots_.valid()) return false;
+  const double turn = stepTurnDeg(turned, parts, false);
+  if (!(std::abs(turn) >= kMinStepTurnDeg)) return false;  // NaN too
+  position::FaceSteps was;
+  for (int k = 0; k < 4; ++k)
+    was[static_cast<size_t>(k)] =
+        position::sideSteps(dots_, top_, cand.z, before.pose, before.width, before.height, k, nearStepParams_);
+  const double left = stepTurnDeg(before, was, false);
+  return std::isfinite(left) && std::abs(left) <= kLineTurnLeftShare * std::abs(turn);
 }
 
 // Whether `was`, the turn the lines along which the sides leave the face's plane gave a face
@@ -1461,9 +1547,10 @@ double PositionStage::lineSupport(cv::Point2d a, cv::Point2d b, double needed, i
 // changes polarity where one ends and the other begins, or stops short of the sides), and
 // along its length only the flap seam and the sealing tape near its centre line. A face that
 // is half of one box and half of its neighbour, or one made of parts of three smaller boxes,
-// has the gap between them inside it. Where the side beyond such a line is on its step down
-// (`sides`, measured for `cand`), the box beyond the line would end there, narrower than any
-// model's face: the line is print (a label's edge in line with a row of text).
+// has the gap between them inside it. Where the side on either side of such a line is on its
+// step down (`sides`, measured for `cand`), the box on that side of the line would end there,
+// narrower than any model's face: the line is print (a label's edge in line with a row of
+// text; the part beyond it and the part before it may both be that narrow).
 bool PositionStage::crossesSeam(const Candidate& cand, const position::CaliperResult& sides,
                                 const contour::Pose2& pose) const {
   const ModelConfig& m = models_[cand.modelIndex];
@@ -1488,10 +1575,13 @@ bool PositionStage::crossesSeam(const Candidate& cand, const position::CaliperRe
     return strip < kStripShare * smallestSidePx() && std::isfinite(sideStep(cand, sides, k, nearStepParams_));
   };
   for (double x = -kCrossReach * L; x <= kCrossReach * L; x += step)
-    if (seam(toView(x, -W / 2), toView(x, W / 2)) && !endsStrip(x > 0 ? 0 : 2, L / 2 - std::abs(x))) return true;
+    if (seam(toView(x, -W / 2), toView(x, W / 2)) && !endsStrip(x > 0 ? 0 : 2, L / 2 - std::abs(x)) &&
+        !endsStrip(x > 0 ? 2 : 0, L / 2 + std::abs(x)))
+      return true;
   for (double y = kFlapBand * W; y <= kCrossReach * W; y += step)
     for (double sign : {-1.0, 1.0})
-      if (seam(toView(-L / 2, sign * y), toView(L / 2, sign * y)) && !endsStrip(sign > 0 ? 1 : 3, W / 2 - y))
+      if (seam(toView(-L / 2, sign * y), toView(L / 2, sign * y)) && !endsStrip(sign > 0 ? 1 : 3, W / 2 - y) &&
+          !endsStrip(sign > 0 ? 3 : 1, W / 2 + y))
         return true;
   return false;
 }

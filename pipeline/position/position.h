@@ -115,7 +115,10 @@ class PositionStage {
   double lineSupport(cv::Point2d a, cv::Point2d b, double needed = 0, int polarity = 0) const;
   double sideStep(const Candidate& cand, const position::CaliperResult& r, int k, const position::StepParams& sp,
                   std::array<double, position::kStepSegments>* parts = nullptr, bool mayDrift = false) const;
-  double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts, bool mayOutvote) const;
+  double stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts, bool mayOutvote,
+                     bool* shortSidesOnly = nullptr) const;
+  bool stepsStraighter(const Candidate& cand, const position::CaliperResult& turned, const position::FaceSteps& parts,
+                       const position::CaliperResult& before) const;
   double lineTurnDeg(const Candidate& cand, const position::CaliperResult& r, bool mayOutvote) const;
   bool linesStraighter(const Candidate& cand, double was, const position::CaliperResult& after) const;
   bool turnWithSteps(const Candidate& cand, const ModelConfig& m, const position::CaliperParams& cp, Worker& w,

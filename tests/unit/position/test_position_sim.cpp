@@ -550,6 +550,60 @@ TEST(PositionOnSimulatedCell, ASceneWhereNothingWasFoundIsSearchedAgainOverAWide
   EXPECT_EQ(scenesSucceeding(4646, {427}), 1);
 }
 
+// 5757/155: a box400 beside a neighbour a gap away, its far long side against pallet boards
+// brighter than it. S of its own polarity peaks at 0.49, under min_score; S of either polarity
+// peaks at 0.98 on the box, where its own polarity has 0.33, under what a face not alone on its
+// layer needs there (0.35). Its outline lies on the layer's boundary along 71 % of it: it is
+// measured from that peak as a face alone would be.
+TEST(PositionOnSimulatedCell, AFaceOutlinedInTheRangeImageIsMeasuredFromThePeakOfEitherPolarity) {
+  EXPECT_EQ(scenesSucceeding(5757, {155}), 1);
+}
+
+// A side whose parts' steps lie 6-9 px inside it but scatter by 2-3 px, too much to agree
+// within a pixel: 5151/38, a box300 whose face had taken the gap beside it and a line of print
+// inside it for its long sides, 17 mm off its box; 1919/654, a box300 at a pallet's edge
+// measured 5.3 mm off along its length, with the steps of one short side 5.6-7.9 px inside it.
+// The face moves onto the median of the parts.
+TEST(PositionOnSimulatedCell, ASideWhoseStepsScatterWellInsideItIsOffItsBox) {
+  EXPECT_EQ(scenesSucceeding(5151, {38}) + scenesSucceeding(1919, {654}), 2);
+}
+
+// 9292/292: a box300 at a pallet's corner, measured 0.04 degrees off its box; the steps of its
+// two short sides drift the same way along them (by 1.1 degrees), its long sides have too few
+// parts with a step, and turned by the short sides the face was 1.1 degrees off, where one long
+// side's steps drift by 1 degree. A turn by the two short sides alone is not kept where a long
+// side shows the turned face turned. Box300 faces below the camera that their short sides turn
+// onto their boxes keep the turn: 2026/21 (2.8 degrees off before it; a long side's steps lie
+// straight after it), 6868/674 (1.1 degrees off; its long sides have no parts with a step).
+TEST(PositionOnSimulatedCell, ATurnByTheShortSidesAloneIsNotKeptWhereALongSideShowsItTurned) {
+  EXPECT_EQ(scenesSucceeding(9292, {292}) + scenesSucceeding(2026, {21}) + scenesSucceeding(6868, {674}), 3);
+}
+
+// 1313/84: a box300 at a pallet's corner, a gap away from its neighbours (alone in the range
+// image), one long side against a white floor marking that runs slanted to it; measured 2.5
+// degrees off its box, on the marking's far edge and a weak edge inside the face. The steps of
+// three sides drift by 2.3-3.1 degrees, each side's parts up to 1.2 px off a straight line
+// (more than one side's turn may have); the three together turn the face onto its box.
+TEST(PositionOnSimulatedCell, ThreeSidesWhoseStepsAgreeLooselyTurnAFarTurnedFace) {
+  EXPECT_EQ(scenesSucceeding(1313, {84}), 1);
+}
+
+// 9292/615: a box300 at a pallet's edge whose top has a row of text in line with a label's
+// edge, 38 mm from its side against a neighbour and 162 mm from its side on the layer's edge,
+// which is on its step: the box on that side of the line would be narrower than any model's
+// face, so the line is print, not a seam.
+TEST(PositionOnSimulatedCell, PrintNarrowerThanAnyFaceFromAStepIsNoSeam) {
+  EXPECT_EQ(scenesSucceeding(9292, {615}), 1);
+}
+
+// 8181/157: a box300 below the left camera, turned 2.3 degrees against its neighbours; the
+// caliper measured it 0.3 degrees off its box, and its steps showed it straight (0.28 degrees).
+// Measured anew (remeasureTurned) it turned 2 degrees onto its neighbours' edges, where both
+// its short sides' steps drift by 2.3 degrees: it keeps the first measurement.
+TEST(PositionOnSimulatedCell, AFaceMeasuredAnewMustNotLieLessStraightOnItsSteps) {
+  EXPECT_EQ(scenesSucceeding(8181, {157}), 1);
+}
+
 // Scenes that failed before the changes that made them succeed, one or more per change: the
 // rotation window that grows past its end (605, 627, 765), the longer turn scan (383), the
 // lower similarity and either polarity for a box alone on its layer (164, 955, 304; 3 of seed
