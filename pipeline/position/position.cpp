@@ -138,6 +138,16 @@ bool everySideSupported(const position::CaliperResult& r) {
   return *std::min_element(r.support.begin(), r.support.end()) >= kMinSideSupport;
 }
 
+// The spacing of the parts along side k of `r` (view pixels), cornerShare of it left out at
+// each end.
+double partSpacing(const position::CaliperResult& r, int k, double cornerShare) {
+  return (k % 2 == 0 ? r.height : r.width) * (1 - 2 * cornerShare) / position::kStepSegments;
+}
+
+// The turn (degrees) of a side whose parts' steps lie on a line of `slope` pixels per part,
+// `spacing` apart: turned by d, a side's offset at distance t along it changes by -t * d.
+double partsTurnDeg(double slope, double spacing) { return rad2deg(-std::atan(slope / spacing)); }
+
 // The least-squares line through a side's parts' steps (offset against part index), leaving
 // part `out` out (-1: none): the slope in pixels per part, the line's offset at the side's
 // middle, the largest distance of a part from it and the parts' spread (the sum of their
@@ -864,7 +874,7 @@ double PositionStage::sideStep(const Candidate& cand, const position::CaliperRes
   // A face turned against its box: its parts' steps drift along the side, on a straight line
   // through all of them or, when that leaves enough, all but one (a board's edge or a shadow
   // beside one part); of those lines, the straightest.
-  const double spacing = (k % 2 == 0 ? r.height : r.width) * (1 - 2 * sp.cornerShare) / position::kStepSegments;
+  const double spacing = partSpacing(r, k, sp.cornerShare);
   double middle = std::numeric_limits<double>::quiet_NaN(), straightest = kStepAgreePx;
   for (int left = -1; left < (n > needed ? position::kStepSegments : 0); ++left) {
     if (left >= 0 && !std::isfinite(parts[static_cast<size_t>(left)])) continue;
@@ -1112,13 +1122,9 @@ void PositionStage::remeasureMoved(const Candidate& cand, const ModelConfig& m, 
 // sides' disagreement. NaN without a turn.
 double PositionStage::stepTurnDeg(const position::CaliperResult& r, const position::FaceSteps& parts,
                                   bool mayOutvote, bool* shortSidesOnly) const {
-  // The parts' spacing along side k.
-  auto spacingOf = [&](int k) {
-    return (k % 2 == 0 ? r.height : r.width) * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
-  };
   SideTurns turns;
   for (int k = 0; k < 4; ++k) {
-    const double spacing = spacingOf(k);
+    const double spacing = partSpacing(r, k, nearStepParams_.cornerShare);
     // The straight line through the parts' steps, all of them or all but the one left out.
     double slope = 0, lever = 0, worst = 1e300;
     for (int out = -1; out < position::kStepSegments; ++out) {
@@ -1132,8 +1138,7 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
       if (out == -1 && line.residual <= kStepLinePx) break;  // all parts on one line
     }
     if (lever == 0) continue;
-    // Turned by d, a side's offset at distance t along it changes by -t * d.
-    turns.add(k, rad2deg(-std::atan(slope / spacing)), lever);
+    turns.add(k, partsTurnDeg(slope, spacing), lever);
   }
   // Whether the two short sides alone give the turn (turnWithSteps).
   if (shortSidesOnly) *shortSidesOnly = turns.n == 2 && turns.side[0] % 2 == 0 && turns.side[1] % 2 == 0;
@@ -1145,10 +1150,10 @@ double PositionStage::stepTurnDeg(const position::CaliperResult& r, const positi
   // turn of kLooseTurnDeg or more, as no noise of that size would make them, give it.
   SideTurns loose;
   for (int k = 0; k < 4; ++k) {
-    const double spacing = spacingOf(k);
+    const double spacing = partSpacing(r, k, nearStepParams_.cornerShare);
     const PartsLine line = partsLine(parts[k]);
     if (line.n >= 3 && line.residual <= kLooseLinePx)
-      loose.add(k, rad2deg(-std::atan(line.slope / spacing)), line.spread * spacing * spacing);
+      loose.add(k, partsTurnDeg(line.slope, spacing), line.spread * spacing * spacing);
   }
   const double looseTurn = loose.n >= 3 ? loose.agreed(false) : std::numeric_limits<double>::quiet_NaN();
   if (!(std::abs(looseTurn) >= kLooseTurnDeg)) return std::numeric_limits<double>::quiet_NaN();  // NaN too
@@ -1323,11 +1328,10 @@ bool PositionStage::turnWithSteps(const Candidate& cand, const ModelConfig& m, c
   // long side of the turned face shows it turned: its parts' steps on a line turned by
   // kMinStepTurnDeg or more.
   auto longSideTurned = [&] {
-    const double spacing = t.width * (1 - 2 * nearStepParams_.cornerShare) / position::kStepSegments;
     for (int k : {1, 3}) {
       const PartsLine line = partsLine(w.steps[static_cast<size_t>(k)]);
       if (line.n >= 3 && line.residual <= kStepLinePx &&
-          std::abs(rad2deg(std::atan(line.slope / spacing))) >= kMinStepTurnDeg)
+          std::abs(partsTurnDeg(line.slope, partSpacing(t, k, nearStepParams_.cornerShare))) >= kMinStepTurnDeg)
         return true;
     }
     return false;
